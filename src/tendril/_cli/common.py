@@ -1,0 +1,65 @@
+"""Shared options and output of the CLI commands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+import numpy as np
+
+from ..rod import Rod
+
+__all__ = ["add_rod_options", "rod_from_args", "emit", "to_jsonable"]
+
+
+def add_rod_options(p: argparse.ArgumentParser) -> None:
+    """--K --Lambda --Gamma (the paper's defaults 1, 1, 0.75) and --json."""
+    g = p.add_argument_group("rod (scaled units, length 1/K)")
+    g.add_argument("--K", type=float, default=1.0, help="intrinsic curvature K > 0 (default 1)")
+    g.add_argument("--Lambda", type=float, default=1.0, help="I2/I1 > 0 (default 1)")
+    g.add_argument("--Gamma", type=float, default=0.75, help="muJ/EI1 in (0, 4/3) (default 0.75)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def rod_from_args(args: argparse.Namespace) -> Rod:
+    return Rod(K=args.K, Lambda=args.Lambda, Gamma=args.Gamma)
+
+
+def to_jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: to_jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [to_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return to_jsonable(x.tolist())
+    if isinstance(x, complex):
+        return {"re": x.real, "im": x.imag}
+    if isinstance(x, np.generic):
+        return to_jsonable(x.item())
+    return x
+
+
+def emit(args: argparse.Namespace, title: str, rows: dict[str, Any]) -> None:
+    """Print ``rows`` as an aligned table, or as JSON with --json."""
+    if getattr(args, "json", False):
+        json.dump(to_jsonable(rows), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return
+    print(title)
+    w = max(len(k) for k in rows)
+    for k, v in rows.items():
+        print(f"  {k:<{w}}  {_fmt(v)}")
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.12g}"
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    if isinstance(v, complex):
+        return f"{v.real:.10g}{v.imag:+.10g}j"
+    return str(v)

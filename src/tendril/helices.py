@@ -1,0 +1,252 @@
+"""Helical equilibria (section 3.1, Appendix A) and the asymptotic helices of a perversion
+(section 3.2, eqs. (47)-(57)), with their spectrum (ERRATA 6, 9).
+
+Every quantity is computed from the pair (kappa, u = K - kappa) so that no digits are lost as
+T -> 0 (kappa -> K) or T -> K^2/Gamma (kappa -> 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from ._validate import ParameterError, check_real
+from .rod import Rod
+
+__all__ = ["Helix", "helix_state", "asymptotic_helix", "T_star", "kappa_of_tension",
+           "tension_of_kappa", "spectrum_coefficients"]
+
+
+def helix_state(rod: Rod, kappa: float, tau: float) -> NDArray:
+    """Fixed point of (22) for the twistless helix (kappa, tau), eqs. (35)-(36), (158)-(160).
+
+    X = (gamma kappa tau, 0, gamma tau^2, kappa, 0, tau) with
+    gamma = K/kappa - 1 + Gamma (1 - tau0/tau) (ERRATA 6: an equilibrium for every kappa != 0).
+    X+- of (145) are ``helix_state(rod, kappa, +-tau)``.
+    """
+    kappa = check_real("kappa", kappa, lo=0.0)
+    tau = check_real("tau", tau)
+    if tau == 0.0 and rod.tau0 != 0.0:
+        raise ParameterError("tau = 0 is out of range when tau0 != 0; valid range: tau != 0")
+    g = rod.K / kappa - 1.0 + (rod.Gamma * (1.0 - rod.tau0 / tau) if tau != 0.0 else rod.Gamma)
+    return np.array([g * kappa * tau, 0.0, g * tau * tau, kappa, 0.0, tau])
+
+
+def _solve52(rod: Rod, T: float) -> tuple[float, float]:
+    """Root (kappa, u = K - kappa) of (52): [K - kappa(1-Gamma)]^3 (K - kappa) = Gamma^2 T^2.
+
+    The polynomial is written about whichever end the root is near, with its constant term
+    formed without cancellation, then solved by safeguarded Newton.
+    """
+    K, G = rod.K, rod.Gamma
+    a = 1.0 - G
+    T2G2 = (G * T) ** 2
+    if G * T >= 0.5 * K * K:
+        # near kappa = 0: p(k) = (K^2 - G T)(K^2 + G T) + k q(k)
+        c0 = (K * K - G * T) * (K * K + G * T)
+
+        def p(k: float) -> tuple[float, float]:
+            q = -K**3 * (1 + 3 * a) + k * (3 * K * K * a * (1 + a) + k * (-K * a * a * (3 + a) + k * a**3))
+            dq = 3 * K * K * a * (1 + a) + k * (-2 * K * a * a * (3 + a) + 3 * k * a**3)
+            return c0 + k * q, q + k * dq
+
+        k = _newton_bracketed(p, 0.0, K, c0 / (K**3 * (4 - 3 * G)))
+        return k, K - k
+
+    # near kappa = K: with u = K - kappa, p(u) = (G K + a u)^3 u - G^2 T^2
+    def p(u: float) -> tuple[float, float]:
+        w = G * K + a * u
+        return w**3 * u - T2G2, w**3 + 3 * a * w * w * u
+
+    u = _newton_bracketed(p, 0.0, K, T2G2 / (G * K) ** 3)
+    return K - u, u
+
+
+def _newton_bracketed(p, lo: float, hi: float, x: float) -> float:
+    """Newton's method on a monotone function with sign change on [lo, hi], bisection fallback."""
+    flo = p(lo)[0]
+    x = min(max(x, lo), hi)
+    for _ in range(100):
+        f, df = p(x)
+        if f == 0.0:
+            return x
+        if (f > 0) == (flo > 0):
+            lo, flo = x, f
+        else:
+            hi = x
+        step = f / df if df != 0.0 else math.inf
+        xn = x - step
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) <= 4e-16 * abs(xn) or hi - lo <= 4e-16 * max(abs(hi), 1e-300):
+            return xn
+        x = xn
+    return x
+
+
+def _check_tension(rod: Rod, tension: float) -> float:
+    return check_real("tension", tension, lo=0.0, hi=rod.critical_tension,
+                      why=f" (0 < T < K^2/Gamma = {rod.critical_tension:.12g})")
+
+
+def kappa_of_tension(rod: Rod, tension: float) -> float:
+    """Asymptotic curvature kappa(T): the root of (52) in (0, K) (needs Gamma < 4/3)."""
+    rod.require_perversion_regime("the asymptotic helices (52)")
+    return _solve52(rod, _check_tension(rod, tension))[0]
+
+
+def tension_of_kappa(rod: Rod, kappa: float) -> float:
+    """T(kappa) from (52): T = [K - kappa(1-Gamma)]^{3/2} (K - kappa)^{1/2} / Gamma."""
+    kappa = check_real("kappa", kappa, lo=0.0, hi=rod.K)
+    return (rod.K - kappa * (1 - rod.Gamma)) ** 1.5 * math.sqrt(rod.K - kappa) / rod.Gamma
+
+
+def spectrum_coefficients(rod: Rod, kappa: float, u: float | None = None) -> tuple[float, float]:
+    """(a, b) of the characteristic polynomial m^2 (m^4 + a m^2 + b) at X+- on the ellipse (50)
+    (ERRATA 9), from a symbolic elimination of tau^2 = kappa(K - kappa)/Gamma:
+
+    a = [G^2 k u - 2 G K L k - G K k + 4 G L k^2 + G k^2 - K^2 L + 5 K L k - 4 L k^2]/(G L),
+    b = k (K + (L-1) k)(K - (1-G) k)(K(4 - 3G) - 4 k (1-G)) / (G^2 L).
+    """
+    K, L, G = rod.K, rod.Lambda, rod.Gamma
+    k = kappa
+    u = K - k if u is None else u
+    a = (G * G * k * u - 2 * G * K * L * k - G * K * k + 4 * G * L * k * k + G * k * k
+         - K * K * L + 5 * K * L * k - 4 * L * k * k) / (G * L)
+    b = k * (K + (L - 1) * k) * (K - (1 - G) * k) * (K * (4 - 3 * G) - 4 * k * (1 - G)) / (G * G * L)
+    return a, b
+
+
+def _discriminant(rod: Rod, k: float, u: float) -> float:
+    """a^2 - 4b, factored as u * P(k) / (G^2 L^2) to keep digits near kappa = K."""
+    K, L, G = rod.K, rod.Lambda, rod.Gamma
+    P = (G**4 * K * k**2 - G**4 * k**3 - 4 * G**3 * K * L * k**2 - 2 * G**3 * K * k**2
+         + 8 * G**3 * L * k**3 + 2 * G**3 * k**3 - 2 * G**2 * K**2 * L * k
+         + 4 * G**2 * K * L**2 * k**2 + 26 * G**2 * K * L * k**2 + G**2 * K * k**2
+         - 32 * G**2 * L * k**3 - G**2 * k**3 + 4 * G * K**2 * L**2 * k + 14 * G * K**2 * L * k
+         - 12 * G * K * L**2 * k**2 - 54 * G * K * L * k**2 + 40 * G * L * k**3 + K**3 * L**2
+         - 9 * K**2 * L**2 * k - 16 * K**2 * L * k + 8 * K * L**2 * k**2 + 32 * K * L * k**2
+         - 16 * L * k**3)
+    return u * P / (G * G * L * L)
+
+
+@dataclass(frozen=True)
+class Helix:
+    """An asymptotic helix of a perversion at tension T (section 3.2).
+
+    ``state`` is X+ (torsion +tau, right-handed) and ``state_minus`` X- (eq. (145)); ``force``
+    and ``moment`` are F and M at s -> +infinity in the director frame, eqs. (56)-(57);
+    ``invariants`` = (I1, I2, I3) of (53)-(55).  ``eigenvalues`` are the six eigenvalues of the
+    Jacobian at X+- (the same set at both): a double zero and either +-sigma +- i nu
+    (``spectrum`` 'complex', T < T*) or +-rho1, +-rho2 (``spectrum`` 'real', T > T*); ``rates``
+    holds (sigma, nu) or (rho1, rho2) with rho1 <= rho2.
+    """
+
+    tension: float
+    curvature: float
+    torsion: float
+    gamma: float
+    state: NDArray
+    state_minus: NDArray
+    force: NDArray
+    moment: NDArray
+    invariants: NDArray
+    radius: float
+    pitch: float
+    handedness: str
+    eigenvalues: NDArray
+    spectrum: str
+    rates: tuple[float, float]
+    mu: float
+
+    @property
+    def wavenumber(self) -> float:
+        """lambda = sqrt(kappa^2 + tau^2), the angular rate along the helix (37)."""
+        return math.hypot(self.curvature, self.torsion)
+
+    @property
+    def axial_speed(self) -> float:
+        """tau/lambda: axial advance per unit arclength (37)."""
+        return self.torsion / self.wavenumber
+
+
+def asymptotic_helix(rod: Rod, tension: float | None = None, *, kappa: float | None = None,
+                     mu: float | None = None) -> Helix:
+    """The asymptotic helices X+- of a perversion at tension T, eqs. (50)-(57).
+
+    Give exactly one of ``tension`` (0 < T < K^2/Gamma), ``kappa`` (0 < kappa < K) or
+    ``mu = sqrt(T) - K/sqrt(Gamma)`` (section 4; -K/sqrt(Gamma) < mu < 0).
+    """
+    rod.require_perversion_regime("the asymptotic helices (52)")
+    given = [x is not None for x in (tension, kappa, mu)]
+    if sum(given) != 1:
+        raise ParameterError("give exactly one of tension, kappa, mu")
+    K, G = rod.K, rod.Gamma
+    if tension is not None:
+        T = _check_tension(rod, tension)
+        k, u = _solve52(rod, T)
+    elif mu is not None:
+        phic = K / math.sqrt(G)
+        m = check_real("mu", mu, lo=-phic, hi=0.0, why=" (mu = sqrt(T) - K/sqrt(Gamma))")
+        T = (phic + m) ** 2
+        k, u = _solve52(rod, T)
+    else:
+        k = check_real("kappa", kappa, lo=0.0, hi=K)
+        u = K - k
+        T = (K - k * (1 - G)) ** 1.5 * math.sqrt(u) / G
+    tau = math.sqrt(k * u / G)
+    gamma = u / k + G
+    lam2 = k * k + tau * tau
+    Xp = np.array([gamma * k * tau, 0.0, gamma * tau * tau, k, 0.0, tau])
+    Xm = Xp * np.array([-1.0, 1, 1, 1, 1, -1])
+    I1 = k * k + (G + 2 * gamma) * tau * tau
+    eig, spec, rates = _eigen(rod, k, u)
+    return Helix(
+        tension=T, curvature=k, torsion=tau, gamma=gamma, state=Xp, state_minus=Xm,
+        force=Xp[:3].copy(), moment=np.array([k - K, 0.0, G * tau]),
+        invariants=np.array([I1, T * T, 0.0]), radius=k / lam2, pitch=2 * math.pi * tau / lam2,
+        handedness="right", eigenvalues=eig, spectrum=spec, rates=rates,
+        mu=math.sqrt(T) - K / math.sqrt(G),
+    )
+
+
+def _eigen(rod: Rod, k: float, u: float) -> tuple[NDArray, str, tuple[float, float]]:
+    a, b = spectrum_coefficients(rod, k, u)
+    disc = _discriminant(rod, k, u)
+    if disc < 0.0:
+        # sigma^2 = (sqrt(b) - a/2)/2, nu^2 = (sqrt(b) + a/2)/2; the one that would cancel is
+        # formed from sigma^2 nu^2 = -disc/16 instead.
+        sb, q = math.sqrt(b), -0.25 * disc
+        if a >= 0.0:
+            nu2 = 0.5 * (sb + 0.5 * a)
+            sigma2 = 0.25 * q / nu2
+        else:
+            sigma2 = 0.5 * (sb - 0.5 * a)
+            nu2 = 0.25 * q / sigma2
+        sigma, nu = math.sqrt(sigma2), math.sqrt(nu2)
+        ev = np.array([sigma + 1j * nu, sigma - 1j * nu, -sigma + 1j * nu, -sigma - 1j * nu, 0, 0])
+        return ev, "complex", (sigma, nu)
+    zbig = 0.5 * (-a + math.sqrt(disc))
+    r2, r1 = math.sqrt(zbig), math.sqrt(b / zbig)
+    return np.array([r2, r1, -r1, -r2, 0, 0], dtype=complex), "real", (r1, r2)
+
+
+def T_star(rod: Rod) -> float:
+    """Tension T* above which the four nonzero eigenvalues at X+- are real (ERRATA 9).
+
+    The root kappa* of the discriminant of m^4 + a m^2 + b in (0, K); T* = T(kappa*).
+    """
+    rod.require_perversion_regime("T_star")
+    K = rod.K
+    ks = np.linspace(0.0, K, 2001)[1:-1]
+    d = np.array([_discriminant(rod, k, K - k) for k in ks])
+    idx = np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0]
+    if d[0] <= 0.0 or len(idx) == 0:
+        raise ParameterError(f"no real-spectrum range exists for {rod}")
+    i = idx[0]
+    ksr = brentq(lambda k: _discriminant(rod, k, K - k), ks[i], ks[i + 1], xtol=1e-16, rtol=1e-15)
+    return tension_of_kappa(rod, ksr)

@@ -1,0 +1,52 @@
+"""Common interface of rod solutions given as a state X(s) along arclength.
+
+Exact perversions (:class:`tendril.Perversion`) and their normal-form approximations share it, so
+that both can be evaluated, compared and drawn alike.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .helices import Helix
+from .rod import Rod
+
+__all__ = ["RodOrbit"]
+
+
+class RodOrbit(ABC):
+    """A solution X(s) = (F1, F2, F3, kappa1, kappa2, kappa3) of (22) on the whole line.
+
+    Subclasses provide ``rod``, ``helix`` (the asymptotic helix) and :meth:`evaluate`.
+    """
+
+    rod: Rod
+    helix: Helix
+
+    @abstractmethod
+    def evaluate(self, s: ArrayLike) -> NDArray:
+        """State at arclength ``s``: shape (6,) for a scalar, (n, 6) for an array of n values."""
+
+    def curvature(self, s: ArrayLike) -> NDArray:
+        """Curvature sqrt(kappa1^2 + kappa2^2) at ``s`` (eq. (6))."""
+        X = self.evaluate(s)
+        return np.hypot(X[..., 3], X[..., 4])
+
+    def twist_density(self, s: ArrayLike) -> NDArray:
+        """Twist density kappa3 at ``s`` (eq. (6))."""
+        return self.evaluate(s)[..., 5]
+
+    def centerline(self, s: ArrayLike) -> NDArray:
+        """Centerline x(s), shape (n, 3), asymptotic helix axis along e3 (see :mod:`tendril.frame`)."""
+        from .frame import rod_shape
+
+        return rod_shape(self, s).x
+
+    def frame(self, s: ArrayLike) -> NDArray:
+        """Directors at ``s``: shape (n, 3, 3), row i is d_i in the fixed basis (e1, e2, e3)."""
+        from .frame import rod_shape
+
+        return rod_shape(self, s).d
