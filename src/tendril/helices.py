@@ -46,8 +46,8 @@ def _solve52(rod: Rod, T: float) -> tuple[float, float]:
     a = 1.0 - G
     T2G2 = (G * T) ** 2
     if G * T >= 0.5 * K * K:
-        # near kappa = 0: p(k) = (K^2 - G T)(K^2 + G T) + k q(k)
-        c0 = (K * K - G * T) * (K * K + G * T)
+        # near kappa = 0: p(k) = (K^2 - G T)(K^2 + G T) + k q(k), K^2 - G T without rounding loss
+        c0 = _diff_of_products(K, K, G, T) * (K * K + G * T)
 
         def p(k: float) -> tuple[float, float]:
             q = -K**3 * (1 + 3 * a) + k * (3 * K * K * a * (1 + a) + k * (-K * a * a * (3 + a) + k * a**3))
@@ -64,6 +64,25 @@ def _solve52(rod: Rod, T: float) -> tuple[float, float]:
 
     u = _newton_bracketed(p, 0.0, K, T2G2 / (G * K) ** 3)
     return K - u, u
+
+
+def _two_product(a: float, b: float) -> tuple[float, float]:
+    """Error-free product a*b = p + e (Dekker/Veltkamp)."""
+    p = a * b
+    c = 134217729.0  # 2^27 + 1
+    ah = c * a
+    ah -= ah - a
+    bh = c * b
+    bh -= bh - b
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _diff_of_products(a: float, b: float, c: float, d: float) -> float:
+    """a*b - c*d to nearly full relative precision, even when the two products almost cancel."""
+    p, e = _two_product(a, b)
+    q, f = _two_product(c, d)
+    return (p - q) + (e - f)
 
 
 def _newton_bracketed(p, lo: float, hi: float, x: float) -> float:
@@ -90,7 +109,7 @@ def _newton_bracketed(p, lo: float, hi: float, x: float) -> float:
 
 def _check_tension(rod: Rod, tension: float) -> float:
     return check_real("tension", tension, lo=0.0, hi=rod.critical_tension,
-                      why=f" (0 < T < K^2/Gamma = {rod.critical_tension:.12g})")
+                      why=" (0 < T < K^2/Gamma)")
 
 
 def kappa_of_tension(rod: Rod, tension: float) -> float:
@@ -143,7 +162,8 @@ class Helix:
     ``invariants`` = (I1, I2, I3) of (53)-(55).  ``eigenvalues`` are the six eigenvalues of the
     Jacobian at X+- (the same set at both): a double zero and either +-sigma +- i nu
     (``spectrum`` 'complex', T < T*) or +-rho1, +-rho2 (``spectrum`` 'real', T > T*); ``rates``
-    holds (sigma, nu) or (rho1, rho2) with rho1 <= rho2.
+    holds (sigma, nu) or (rho1, rho2) with rho1 <= rho2.  ``curvature_deficit`` is K - kappa,
+    computed without cancellation (it is small as T -> 0).
     """
 
     tension: float
@@ -162,6 +182,7 @@ class Helix:
     spectrum: str
     rates: tuple[float, float]
     mu: float
+    curvature_deficit: float
 
     @property
     def wavenumber(self) -> float:
@@ -210,7 +231,7 @@ def asymptotic_helix(rod: Rod, tension: float | None = None, *, kappa: float | N
         force=Xp[:3].copy(), moment=np.array([k - K, 0.0, G * tau]),
         invariants=np.array([I1, T * T, 0.0]), radius=k / lam2, pitch=2 * math.pi * tau / lam2,
         handedness="right", eigenvalues=eig, spectrum=spec, rates=rates,
-        mu=math.sqrt(T) - K / math.sqrt(G),
+        mu=math.sqrt(T) - K / math.sqrt(G), curvature_deficit=u,
     )
 
 

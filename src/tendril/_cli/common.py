@@ -9,9 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from ..rod import Rod
+from .._validate import ParameterError
+from ..rod import CrossSection, Rod
 
-__all__ = ["add_rod_options", "rod_from_args", "emit", "to_jsonable"]
+__all__ = ["add_rod_options", "add_material_options", "rod_from_args", "emit", "to_jsonable"]
 
 
 def add_rod_options(p: argparse.ArgumentParser) -> None:
@@ -23,8 +24,24 @@ def add_rod_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 
+def add_material_options(p: argparse.ArgumentParser) -> None:
+    """SI input: a round wire of given material; then lengths are in m and forces in N."""
+    g = p.add_argument_group("material (SI input; give all four to use SI units)")
+    g.add_argument("--E", type=float, help="Young's modulus in Pa")
+    g.add_argument("--poisson", type=float, help="Poisson ratio in (-1, 0.5]")
+    g.add_argument("--wire-diameter", type=float, help="diameter of the round cross-section in m")
+    g.add_argument("--curvature", type=float, help="intrinsic curvature in 1/m")
+
+
 def rod_from_args(args: argparse.Namespace) -> Rod:
-    return Rod(K=args.K, Lambda=args.Lambda, Gamma=args.Gamma)
+    """The scaled rod, or the rod of the material options when they are given (SI)."""
+    mat = [getattr(args, k, None) for k in ("E", "poisson", "wire_diameter", "curvature")]
+    if any(v is not None for v in mat):
+        if any(v is None for v in mat):
+            raise ParameterError("material input needs all of --E, --poisson, --wire-diameter, --curvature")
+        E, nu, d, c = mat
+        return Rod.from_material(E=E, poisson=nu, section=CrossSection.circle(d), curvature=c)
+    return Rod(K=args.K, Lambda=args.Lambda, Gamma=args.Gamma, tau0=getattr(args, "tau0", 0.0) or 0.0)
 
 
 def to_jsonable(x: Any) -> Any:

@@ -1,0 +1,42 @@
+"""``tendril contact``: self-contact limits of the asymptotic helices (section 3.4)."""
+
+from __future__ import annotations
+
+import argparse
+
+from .. import contact
+from .._validate import ParameterError
+from .common import add_material_options, add_rod_options, emit, rod_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("contact", help="self-contact limit of the asymptotic helices (section 3.4)",
+                       description="Tightest admissible asymptotic helix and smallest tension for a rod "
+                       "of diameter D (Figs. 13-14, ERRATA 16).")
+    p.add_argument("--diameter", type=float,
+                   help="rod diameter D (scaled; m with SI input, default the wire diameter)")
+    add_rod_options(p)
+    add_material_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    rod = rod_from_args(args)
+    si = rod.scales is not None
+    if args.diameter is None:
+        if not si:
+            raise ParameterError("--diameter is required (scaled units, D > 0) unless SI material input is given")
+        D = rod.scales.from_si(rod.scales.section.diameter, "length")
+    else:
+        D = rod.scales.from_si(args.diameter, "length") if si else args.diameter
+    lim = contact.self_contact_limit(rod, D)
+    opt = contact.optimal_helix(D)
+    rows = {"diameter D (scaled)": D, "kappa_max": lim.kappa_max, "tau at kappa_max": lim.tau,
+            "tension_min (scaled)": lim.tension_min, "active": lim.active,
+            "critical diameter D0": contact.critical_diameter(rod),
+            "optimal helix kappa, tau": [opt.kappa, opt.tau], "optimal pitch/radius": opt.pitch_over_radius}
+    if si:
+        rows |= {"tension_min (N)": rod.si(lim.tension_min, "force"),
+                 "kappa_max (1/m)": rod.si(lim.kappa_max, "curvature")}
+    emit(args, "Self-contact limit of the asymptotic helices (section 3.4)", rows)
+    return 0

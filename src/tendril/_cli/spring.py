@@ -1,0 +1,67 @@
+"""``tendril spring``: the perversion spring (59)-(64) and the helical spring (66)-(71)."""
+
+from __future__ import annotations
+
+import argparse
+
+from .. import springs
+from .._validate import ParameterError
+from .common import add_material_options, add_rod_options, emit, rod_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("spring", help="spring laws of perverted and helical rods (section 3.3)",
+                       description="Tension for a given extension of a perversion spring (59)-(64) or, "
+                       "with --tau0, of a helical spring (66)-(71).")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--extension", type=float,
+                   help="axial separation d of points one unstressed turn apart (m with SI input)")
+    g.add_argument("--fraction", type=float, help="fractional extension delta in [0, 1) (eqs. (63), (67))")
+    g.add_argument("--tension", type=float, help="tension T (N with SI input): print the extension")
+    p.add_argument("--tau0", type=float, default=0.0,
+                   help="intrinsic twist > 0: helical spring (66)-(71) instead of the perversion spring")
+    add_rod_options(p)
+    add_material_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    rod = rod_from_args(args)
+    si = rod.scales is not None
+    if args.tau0:
+        if si:
+            raise ParameterError("--tau0 with SI material input is not supported; use scaled units")
+        return _helical(args, rod)
+    turn = 2 * 3.141592653589793 / rod.K
+    if args.tension is not None:
+        T = rod.scales.from_si(args.tension, "force") if si else args.tension
+        d = springs.perversion_spring_extension(rod, T)
+    else:
+        if args.extension is not None:
+            d = rod.scales.from_si(args.extension, "length") if si else args.extension
+        else:
+            d = args.fraction * turn
+        T = springs.perversion_spring_tension(rod, d)
+    rows = {"extension d (scaled)": d, "fraction delta = dK/2pi": d / turn, "tension T (scaled)": T,
+            "Hooke constant dT/dd (scaled)": springs.perversion_hooke_constant(rod),
+            "ideal (Hooke) tension (scaled)": springs.perversion_hooke_constant(rod) * d}
+    if si:
+        rows |= {"extension d (m)": rod.si(d, "length"), "tension T (N)": rod.si(T, "force"),
+                 "h = Gamma EI1 K^2 (N)": springs.perversion_hooke_constant_si(rod)}
+    emit(args, "Perversion spring (eqs. (59)-(64))", rows)
+    return 0
+
+
+def _helical(args: argparse.Namespace, rod) -> int:
+    if args.tension is not None:
+        T = args.tension
+        delta = springs.helical_spring_extension(rod, T)
+    else:
+        if args.extension is not None:
+            raise ParameterError("the helical spring takes --fraction delta in [delta0, 1) or --tension")
+        delta = args.fraction
+        T = springs.helical_spring_tension(rod, delta)
+    emit(args, "Helical spring (eqs. (66)-(71))", {
+        "fraction delta": delta, "rest fraction delta0": springs.helical_rest_fraction(rod),
+        "tension T (scaled)": T, "Hooke constant (scaled)": springs.helical_hooke_constant(rod)})
+    return 0
