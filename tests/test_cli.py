@@ -70,3 +70,21 @@ def test_import_is_light():
             "print(','.join(bad))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == ""
+
+
+def test_helix_si_input_against_52_in_si_units(capsys):
+    # (52) holds in SI units with T/EI1 (scale invariance with K scaled too, ERRATA 2)
+    import math
+
+    from scipy.optimize import brentq
+
+    E, nu, d, K = 2e11, 0.3, 1e-3, 10.0
+    EI1, G, T = E * math.pi * d**4 / 64, 1 / 1.3, 0.5
+    k = brentq(lambda k: (K - k * (1 - G)) ** 3 * (K - k) - (G * T / EI1) ** 2, 0, K, xtol=1e-14)
+    tau = math.sqrt(k * (K - k) / G)
+    rc, out, _ = run(capsys, "helix", "--E", str(E), "--poisson", str(nu), "--wire-diameter", str(d),
+                     "--curvature", str(K), "--tension", str(T), "--json")
+    res = json.loads(out)
+    assert rc == 0
+    assert res["radius (m)"] == pytest.approx(k / (k * k + tau * tau), rel=1e-10)
+    assert res["pitch (m)"] == pytest.approx(2 * math.pi * tau / (k * k + tau * tau), rel=1e-10)
