@@ -24,3 +24,15 @@ from .rod import Rod as Rod
 from .rod import Scales as Scales
 
 __version__ = "0.1.0"
+from .export import export_obj as export_obj
+from .export import export_stl as export_stl
+from .export import export_vtp as export_vtp
+from .frame import HelixOrbit as HelixOrbit
+from .frame import Shape as Shape
+from .frame import rod_shape as rod_shape
+from .mesh import TubeMesh as TubeMesh
+from .mesh import tube_mesh as tube_mesh
+from .rod_contact import SelfIntersection as SelfIntersection
+from .rod_contact import Thickness as Thickness
+from .rod_contact import first_self_intersection as first_self_intersection
+from .rod_contact import max_diameter as max_diameter

@@ -1,0 +1,98 @@
+"""``tendril export``: a perversion (or its asymptotic helix) as a 3-D file: VTK polyline or tube mesh."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from .._validate import ParameterError, check_real
+from ..export import FORMATS, export_obj, export_stl, export_vtp
+from ..frame import HelixOrbit, rod_shape
+from ..mesh import tube_mesh
+from ..orbit import RodOrbit
+from ..rod import Rod
+from ..rod_contact import max_diameter
+from .common import add_rod_options, emit, rod_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("export", help="write the 3-D rod as .vtp (ParaView) or a tube mesh .obj/.stl",
+                       description="Write a perversion (or, with --helix, its asymptotic helix) as a VTK "
+                                   "PolyData polyline with radius, curvature and twist as point data, or as "
+                                   "a tube mesh of diameter D (OBJ for Blender, STL for 3-D printing).")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--tension", type=float, help="T in (0, K^2/Gamma); default K^2/(2 Gamma)")
+    g.add_argument("--mu", type=float, help="mu = sqrt(T) - K/sqrt(Gamma) in (-K/sqrt(Gamma), 0)")
+    p.add_argument("--diameter", type=float, required=True, help="rod diameter D > 0 (tube radius D/2)")
+    p.add_argument("--out", required=True, help="output file")
+    p.add_argument("--format", choices=FORMATS, help="file format (default: from the --out suffix)")
+    p.add_argument("--length", type=float,
+                   help="arclength of the exported piece, centred on the perversion (default: its core "
+                        "plus three helix turns each way)")
+    p.add_argument("--helix", action="store_true", help="export the asymptotic helix X+ instead of the perversion")
+    p.add_argument("--sides", type=int, default=16, help="mesh vertices per ring (default 16)")
+    p.add_argument("--rings-per-length", type=float, default=8.0,
+                   help="mesh rings (or .vtp points, x2.5) per unit arclength (default 8)")
+    p.add_argument("--frame", choices=("rmf", "directors"), default="rmf",
+                   help="cross-section frame of the mesh: rotation-minimising (default) or the material directors")
+    p.add_argument("--no-caps", action="store_true", help="leave the tube ends open")
+    add_rod_options(p)
+    p.set_defaults(func=run)
+
+
+def _orbit(rod: Rod, args: argparse.Namespace) -> RodOrbit:
+    if args.helix:
+        return HelixOrbit(rod, args.tension, mu=args.mu)
+    try:
+        from ..perversion import solve_perversion
+    except ImportError:
+        raise ParameterError("the perversion solver (tendril.perversion) is not available in this "
+                             "installation; use --helix to export the asymptotic helix") from None
+    if args.mu is not None:
+        return solve_perversion(rod, mu=args.mu)
+    return solve_perversion(rod, args.tension)
+
+
+def run(args: argparse.Namespace) -> int:
+    rod = rod_from_args(args)
+    D = check_real("diameter", args.diameter, lo=0.0)
+    fmt = args.format or Path(args.out).suffix.lstrip(".").lower()
+    if fmt not in FORMATS:
+        raise ParameterError(f"format = {fmt!r} is not known (from --out {args.out!r}); choose one of "
+                             f"{', '.join(FORMATS)} with --format")
+    rpl = check_real("rings-per-length", args.rings_per_length, lo=0.0)
+    if args.mu is None and args.tension is None:
+        args.tension = 0.5 * rod.critical_tension
+    orbit = _orbit(rod, args)
+    if args.length is None:
+        s_range = None
+    else:
+        half = 0.5 * check_real("length", args.length, lo=0.0)
+        s_range = (-half, half)
+    thick = max_diameter(orbit, s_range)
+    lo, hi = thick.s_range
+    per = 2.5 * rpl if fmt == "vtp" else rpl
+    s = np.linspace(lo, hi, max(int(np.ceil((hi - lo) * per)), 1) + 1)
+    shape = rod_shape(orbit, s)
+    rows = {"file": args.out, "format": fmt, "object": "helix" if args.helix else "perversion",
+            "tension T": orbit.helix.tension, "asymptotic curvature": orbit.helix.curvature,
+            "arclength range": [lo, hi], "diameter D": D, "max admissible diameter": thick.diameter,
+            "limited by": thick.active, "first contact at s": [thick.s1, thick.s2]}
+    if fmt == "vtp":
+        export_vtp(shape, args.out, diameter=D)
+        rows["points"] = shape.s.size
+    else:
+        mesh = tube_mesh(shape, D, sides=args.sides, caps=not args.no_caps, frame=args.frame)
+        (export_obj if fmt == "obj" else export_stl)(mesh, args.out)
+        rows["vertices"], rows["triangles"] = mesh.vertices.shape[0], mesh.faces.shape[0]
+    rows["axial length"] = shape.axial_length
+    rows["frame orthonormality error"] = shape.orthonormality_error
+    rows["moment drift"] = shape.moment_drift
+    if D > thick.diameter:
+        rows["warning"] = (f"D = {D:.6g} exceeds the largest admissible diameter {thick.diameter:.6g}: "
+                           "the rod overlaps itself" + (" (its centerline passes through itself)"
+                                                        if thick.diameter <= 1e-7 else ""))
+    emit(args, f"Exported {rows['object']} to {args.out}", rows)
+    return 0

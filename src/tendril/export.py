@@ -1,0 +1,147 @@
+"""3-D rods people can open: VTK PolyData polylines (ParaView) and tube meshes (OBJ, STL).
+
+* ``.vtp`` (VTK XML PolyData): the centerline as one polyline with point data radius (D/2),
+  arclength, curvature, twist density kappa3, Frenet torsion, handedness, and the vectors tangent
+  d3 and director d1; field data with the rod parameters, tension and diameter.  meshio (5.3)
+  writes VTK XML only as UnstructuredGrid (.vtu), not PolyData, so this small, fully specified
+  format is written here with NumPy (ASCII, full double precision).  In ParaView, the Tube
+  filter with "Vary Radius: By Absolute Scalar" on 'radius' draws the rod.
+* ``.obj`` / ``.stl``: the tube of :func:`tendril.mesh.tube_mesh`, written by trimesh (OBJ with
+  per-vertex normals referenced by the faces, for smooth shading in Blender; binary STL with facet
+  normals, for 3-D printing; capped ends make the STL solid watertight).
+
+All files are written atomically (:func:`tendril._io.atomic_path`).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._io import atomic_path
+from ._validate import ParameterError, check_real
+from .frame import Shape
+from .mesh import TubeMesh, shape_of, tube_mesh
+from .orbit import RodOrbit
+
+__all__ = ["export_vtp", "export_obj", "export_stl", "FORMATS"]
+
+FORMATS = ("vtp", "obj", "stl")
+
+
+def export_vtp(source: RodOrbit | Shape, path: str | os.PathLike, *, diameter: float,
+               s: ArrayLike | None = None, points_per_length: float = 20.0) -> Path:
+    """Write the centerline of ``source`` as a VTK PolyData polyline (.vtp); returns the path.
+
+    ``s``: arclengths of the points (default: a Shape's own grid, or for an orbit
+    ``points_per_length`` points per unit length over its core plus three helix turns each way).
+    """
+    D = check_real("diameter", diameter, lo=0.0)
+    if isinstance(source, Shape) or s is not None:
+        shape = shape_of(source, s=s)
+    else:
+        shape = shape_of(source, rings_per_length=check_real("points_per_length", points_per_length, lo=0.0))
+    n = shape.s.size
+    point_data: dict[str, NDArray] = {
+        "radius": np.full(n, 0.5 * D), "s": shape.s, "curvature": shape.curvature,
+        "twist_density": shape.twist_density, "torsion": shape.torsion,
+        "handedness": shape.handedness.astype(np.int32), "tangent": shape.tangent, "d1": shape.d[:, 0],
+    }
+    field = _field_data(shape, D)
+    out = io.StringIO()
+    out.write('<?xml version="1.0"?>\n<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" '
+              'header_type="UInt64">\n  <PolyData>\n')
+    out.write("    <FieldData>\n")
+    for name, value in field.items():
+        _data_array(out, name, np.atleast_1d(np.asarray(value, dtype=float)), tuples=True)
+    out.write("    </FieldData>\n")
+    out.write(f'    <Piece NumberOfPoints="{n}" NumberOfVerts="0" NumberOfLines="1" NumberOfStrips="0" '
+              'NumberOfPolys="0">\n')
+    out.write('      <PointData Scalars="radius" Vectors="tangent">\n')
+    for name, arr in point_data.items():
+        _data_array(out, name, arr)
+    out.write("      </PointData>\n      <Points>\n")
+    _data_array(out, "Points", shape.x)
+    out.write("      </Points>\n      <Lines>\n")
+    _data_array(out, "connectivity", np.arange(n, dtype=np.int64))
+    _data_array(out, "offsets", np.array([n], dtype=np.int64))
+    out.write("      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n")
+    with atomic_path(path) as tmp:
+        tmp.write_text(out.getvalue())
+    return Path(path)
+
+
+def export_obj(source: RodOrbit | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
+               **mesh_options) -> Path:
+    """Write the tube mesh of ``source`` as Wavefront OBJ with vertex normals; returns the path.
+
+    ``source`` is a ready :class:`tendril.mesh.TubeMesh`, or an orbit/Shape meshed by
+    :func:`tendril.mesh.tube_mesh` with ``diameter`` and ``mesh_options`` (s, rings_per_length,
+    sides, caps, frame).
+    """
+    mesh = _mesh(source, diameter, mesh_options)
+    data = _trimesh(mesh).export(file_type="obj", include_normals=True, include_color=False,
+                                 include_texture=False, header=None, digits=12)
+    with atomic_path(path) as tmp:
+        tmp.write_text(data)
+    return Path(path)
+
+
+def export_stl(source: RodOrbit | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
+               **mesh_options) -> Path:
+    """Write the tube mesh of ``source`` as binary STL; returns the path (arguments as
+    :func:`export_obj`)."""
+    mesh = _mesh(source, diameter, mesh_options)
+    data = _trimesh(mesh).export(file_type="stl")
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
+
+
+def _mesh(source: RodOrbit | Shape | TubeMesh, diameter: float | None, options: dict) -> TubeMesh:
+    if isinstance(source, TubeMesh):
+        if diameter is not None or options:
+            raise ParameterError("a TubeMesh is written as it is; give diameter and mesh options only "
+                                 "with an orbit or a Shape")
+        return source
+    if diameter is None:
+        raise ParameterError("diameter is required to mesh an orbit or a Shape")
+    return tube_mesh(source, diameter, **options)
+
+
+def _trimesh(mesh: TubeMesh):
+    try:
+        import trimesh
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ImportError("OBJ/STL export needs trimesh: pip install 'tendril[export]'") from None
+    return trimesh.Trimesh(vertices=mesh.vertices, faces=mesh.faces, vertex_normals=mesh.normals,
+                           process=False, validate=False)
+
+
+def _field_data(shape: Shape, D: float) -> dict[str, float]:
+    fd: dict[str, float] = {"diameter": D}
+    orbit = shape.orbit
+    if orbit is not None:
+        rod = orbit.rod
+        fd.update(K=rod.K, Lambda=rod.Lambda, Gamma=rod.Gamma, tension=orbit.helix.tension)
+    return fd
+
+
+_VTK_TYPES = {"f": "Float64", "i": "Int64"}
+
+
+def _data_array(out: io.StringIO, name: str, arr: NDArray, *, tuples: bool = False) -> None:
+    arr = np.asarray(arr)
+    kind = "i" if np.issubdtype(arr.dtype, np.integer) else "f"
+    vtype = "Int32" if arr.dtype == np.int32 else _VTK_TYPES[kind]
+    ncomp = 1 if arr.ndim == 1 else arr.shape[1]
+    extra = f' NumberOfTuples="{arr.shape[0]}"' if tuples else ""
+    out.write(f'        <DataArray type="{vtype}" Name={quoteattr(name)} NumberOfComponents="{ncomp}"{extra} '
+              'format="ascii">\n')
+    np.savetxt(out, arr.reshape(arr.shape[0], -1), fmt="%.17g" if kind == "f" else "%d", delimiter=" ")
+    out.write("        </DataArray>\n")

@@ -1,0 +1,139 @@
+"""Tube meshes around a rod's centerline: vertices, triangles, normals and per-point data.
+
+The cross-section circle of radius D/2 is swept along the centerline in one of two frames:
+
+* 'rmf' (default): the rotation-minimising (Bishop) frame u1 = cos(phi) d1 + sin(phi) d2,
+  u2 = d3 x u1 with phi(s) = -int_0^s kappa3: it has no twist about the tangent (u1' is parallel
+  to d3), so the quads between rings are nearly planar and the enclosed volume converges at
+  second order in the ring spacing;
+* 'directors': the material frame (d1, d2) of :func:`tendril.frame.rod_shape`, so the seam of the
+  mesh (or a texture) follows the twist of the rod (d_i' = kappa x d_i, eq. (3)).  The quads are
+  skewed by kappa3 x (ring spacing), which makes the enclosed volume only first-order accurate.
+
+Everything is vectorised over rings and sides.  Point data for two-colour rendering of a
+perversion: radius, arclength, curvature, twist density kappa3, Frenet torsion and the handedness
+sign (+1 right-handed, -1 left-handed, from the sign of the torsion).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validate import ParameterError, check_choice, check_real
+from .frame import Shape, arclength_grid, rod_shape
+from .orbit import RodOrbit
+
+__all__ = ["TubeMesh", "tube_mesh", "shape_of"]
+
+
+@dataclass(frozen=True)
+class TubeMesh:
+    """A triangulated tube.
+
+    ``vertices`` (nv, 3), ``faces`` (nf, 3) vertex indices (counter-clockwise seen from outside),
+    ``normals`` (nv, 3) unit outward vertex normals, ``point_data`` name -> (nv,) array
+    ('radius', 's', 'curvature', 'twist_density', 'torsion', 'handedness').  The first
+    ``rings * sides`` vertices are the rings (ring-major); with caps, each end adds ``sides``
+    rim vertices and one centre.
+    """
+
+    vertices: NDArray
+    faces: NDArray
+    normals: NDArray
+    point_data: dict[str, NDArray] = field(repr=False)
+    diameter: float
+    rings: int
+    sides: int
+    caps: bool
+    frame: str
+
+
+def shape_of(source: RodOrbit | Shape, *, s: ArrayLike | None = None,
+             rings_per_length: float | None = None) -> Shape:
+    """The :class:`tendril.frame.Shape` to draw: ``source`` itself if it is a Shape and neither
+    ``s`` nor ``rings_per_length`` is given; else ``source`` at the arclengths ``s``, or on a
+    uniform grid with ``rings_per_length`` points per unit length (default 8) over the Shape's
+    range or, for an orbit, over its core plus three helix turns each way."""
+    if s is not None and rings_per_length is not None:
+        raise ParameterError("give at most one of s and rings_per_length")
+    if isinstance(source, Shape):
+        if s is not None:
+            return source.resample(s)
+        if rings_per_length is None:
+            return source
+        rpl = check_real("rings_per_length", rings_per_length, lo=0.0)
+        a, b = float(source.s[0]), float(source.s[-1])
+        return source.resample(np.linspace(a, b, max(int(math.ceil((b - a) * rpl)), 1) + 1))
+    if not isinstance(source, RodOrbit):
+        raise ParameterError(f"source must be a RodOrbit or a Shape, got {type(source).__name__}")
+    if s is None:
+        rpl = check_real("rings_per_length", 8.0 if rings_per_length is None else rings_per_length, lo=0.0)
+        s = arclength_grid(source, ds=1.0 / rpl)
+    return rod_shape(source, s)
+
+
+def tube_mesh(source: RodOrbit | Shape, diameter: float, *, s: ArrayLike | None = None,
+              rings_per_length: float | None = None, sides: int = 16, caps: bool = True,
+              frame: str = "rmf") -> TubeMesh:
+    """Tube of diameter ``diameter`` around the centerline of ``source``.
+
+    ``s`` / ``rings_per_length`` choose the rings (see :func:`shape_of`); ``sides`` vertices per
+    ring (>= 3); ``caps`` closes both ends with flat discs (a watertight solid, e.g. for
+    3-D printing); ``frame`` 'directors' or 'rmf' (see the module docstring).
+    """
+    D = check_real("diameter", diameter, lo=0.0)
+    if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or sides < 3:
+        raise ParameterError(f"sides = {sides!r} is out of range; valid range: integers >= 3")
+    check_choice("frame", frame, ("directors", "rmf"))
+    shape = shape_of(source, s=s, rings_per_length=rings_per_length)
+    n = shape.s.size
+    if n < 2:
+        raise ParameterError(f"a tube needs at least 2 rings, got {n}")
+    t = shape.tangent
+    u1, u2 = shape.d[:, 0], shape.d[:, 1]
+    if frame == "rmf":
+        k3 = shape.twist_density
+        phi = -np.concatenate([[0.0], np.cumsum(0.5 * np.diff(shape.s) * (k3[1:] + k3[:-1]))])
+        i0 = int(np.argmin(np.abs(shape.s)))  # phi = 0 at the point nearest s = 0
+        phi = phi - phi[i0]
+        c, sn = np.cos(phi)[:, None], np.sin(phi)[:, None]
+        u1, u2 = c * u1 + sn * u2, c * u2 - sn * u1
+    r = 0.5 * D
+    th = 2.0 * math.pi * np.arange(sides) / sides
+    radial = np.cos(th)[None, :, None] * u1[:, None, :] + np.sin(th)[None, :, None] * u2[:, None, :]
+    verts = (shape.x[:, None, :] + r * radial).reshape(-1, 3)
+    normals = radial.reshape(-1, 3)
+
+    i = np.arange(n - 1)[:, None] * sides
+    j = np.arange(sides)[None, :]
+    a, b = i + j, i + (j + 1) % sides
+    c_, d_ = a + sides, b + sides
+    faces = np.concatenate([np.stack([a, b, d_], -1).reshape(-1, 3), np.stack([a, d_, c_], -1).reshape(-1, 3)])
+    ring_of = np.repeat(np.arange(n), sides)
+
+    if caps:
+        rim0, rim1 = verts[:sides], verts[-sides:]
+        base = n * sides
+        verts = np.concatenate([verts, rim0, shape.x[:1], rim1, shape.x[-1:]])
+        normals = np.concatenate([normals, np.repeat(-t[:1], sides + 1, 0), np.repeat(t[-1:], sides + 1, 0)])
+        c0, c1 = base + sides, base + 2 * sides + 1
+        jj = np.arange(sides)
+        fan0 = np.stack([np.full(sides, c0), base + (jj + 1) % sides, base + jj], -1)
+        fan1 = np.stack([np.full(sides, c1), c0 + 1 + jj, c0 + 1 + (jj + 1) % sides], -1)
+        faces = np.concatenate([faces, fan0, fan1])
+        ring_of = np.concatenate([ring_of, np.zeros(sides + 1, int), np.full(sides + 1, n - 1)])
+
+    data = {
+        "radius": np.full(ring_of.size, r),
+        "s": shape.s[ring_of],
+        "curvature": shape.curvature[ring_of],
+        "twist_density": shape.twist_density[ring_of],
+        "torsion": shape.torsion[ring_of],
+        "handedness": shape.handedness[ring_of],
+    }
+    return TubeMesh(vertices=verts, faces=faces.astype(np.int64), normals=normals, point_data=data,
+                    diameter=D, rings=n, sides=sides, caps=caps, frame=frame)
