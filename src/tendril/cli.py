@@ -10,7 +10,7 @@ from . import __version__
 from ._validate import ConvergenceError, ParameterError
 
 # Subcommand modules under tendril._cli, each exposing register(subparsers).
-COMMANDS = ["helix", "spring", "contact", "export"]
+COMMANDS = ["helix", "spring", "contact", "export", "normal_form"]
 
 
 class _Parser(argparse.ArgumentParser):
