@@ -66,7 +66,7 @@ def test_help_everywhere_and_module_entry():
 
 
 def test_import_is_light():
-    code = ("import sys, tendril; bad = [m for m in ('matplotlib', 'sympy', 'numba', 'meshio') if m in sys.modules];"
+    code = ("import sys, tendril; bad = [m for m in ('matplotlib', 'sympy', 'numba', 'meshio', 'trimesh', 'scipy.integrate', 'scipy.optimize') if m in sys.modules];"
             "print(','.join(bad))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == ""

@@ -1,21 +1,20 @@
 """tendril: static Kirchhoff rods with intrinsic curvature, helices and perversions.
 
-Importing this package loads only NumPy and SciPy; compiled kernels, SymPy, matplotlib and file
-formats load in the parts that use them.
+Importing this package loads only NumPy and SciPy's small parts: the model, the helices and the
+parameters load at once; the solvers, the 3-D rod, the normal forms, figures and exports load on
+first use of one of their names (PEP 562), and compiled kernels, SymPy, matplotlib and file-format
+libraries load only inside the functions that use them.
 """
 
 from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
 
 from ._validate import ConvergenceError as ConvergenceError
 from ._validate import ParameterError as ParameterError
-from .export import export_obj as export_obj
-from .export import export_stl as export_stl
-from .export import export_vtp as export_vtp
-from .frame import HelixOrbit as HelixOrbit
-from .frame import Shape as Shape
-from .frame import rod_shape as rod_shape
 from .helices import Helix as Helix
 from .helices import T_star as T_star
 from .helices import asymptotic_helix as asymptotic_helix
@@ -26,19 +25,57 @@ from .kirchhoff import R2 as R2
 from .kirchhoff import first_integrals as first_integrals
 from .kirchhoff import jacobian as jacobian
 from .kirchhoff import rhs as rhs
-from .mesh import TubeMesh as TubeMesh
-from .mesh import tube_mesh as tube_mesh
-from .normal_form import ApproximatePerversion as ApproximatePerversion
-from .normal_form import ConvergenceStudy as ConvergenceStudy
-from .normal_form import NormalFormCoefficients as NormalFormCoefficients
-from .normal_form import approximate_perversion as approximate_perversion
-from .normal_form import convergence_study as convergence_study
-from .normal_form import normal_form_coefficients as normal_form_coefficients
 from .orbit import RodOrbit as RodOrbit
 from .rod import CrossSection as CrossSection
 from .rod import Rod as Rod
 from .rod import Scales as Scales
-from .rod_contact import SelfIntersection as SelfIntersection
-from .rod_contact import Thickness as Thickness
-from .rod_contact import first_self_intersection as first_self_intersection
-from .rod_contact import max_diameter as max_diameter
+
+#: public names that load their module on first access
+_LAZY: dict[str, str] = {
+    "Connection": "connections",
+    "find_connections": "connections",
+    "export_obj": "export",
+    "export_stl": "export",
+    "export_vtp": "export",
+    "Family": "family",
+    "perversion_family": "family",
+    "FigureUnavailable": "figures",
+    "make_figures": "figures",
+    "HelixOrbit": "frame",
+    "Shape": "frame",
+    "rod_shape": "frame",
+    "TubeMesh": "mesh",
+    "tube_mesh": "mesh",
+    "ApproximatePerversion": "normal_form",
+    "ConvergenceStudy": "normal_form",
+    "NormalFormCoefficients": "normal_form",
+    "approximate_perversion": "normal_form",
+    "convergence_study": "normal_form",
+    "normal_form_coefficients": "normal_form",
+    "PeriodicChain": "periodic",
+    "periodic_chain": "periodic",
+    "periodic_chains": "periodic",
+    "Perversion": "perversion",
+    "PerversionDiagnostics": "perversion",
+    "solve_perversion": "perversion",
+    "SelfIntersection": "rod_contact",
+    "Thickness": "rod_contact",
+    "first_self_intersection": "rod_contact",
+    "max_diameter": "rod_contact",
+}
+
+__all__ = sorted([*(n for n in globals() if not n.startswith("_") and n not in ("annotations", "importlib", "Any")),
+                  *_LAZY])
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'tendril' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__

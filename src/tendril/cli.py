@@ -10,7 +10,7 @@ from . import __version__
 from ._validate import ConvergenceError, ParameterError
 
 # Subcommand modules under tendril._cli, each exposing register(subparsers).
-COMMANDS = ["helix", "spring", "contact", "export", "normal_form"]
+COMMANDS = ["helix", "spring", "contact", "figures", "export", "normal_form", "perversion", "family", "connections"]
 
 
 class _Parser(argparse.ArgumentParser):

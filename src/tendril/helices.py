@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from ._validate import ParameterError, check_real
 from .rod import Rod
@@ -261,6 +260,8 @@ def T_star(rod: Rod) -> float:
 
     The root kappa* of the discriminant of m^4 + a m^2 + b in (0, K); T* = T(kappa*).
     """
+    from scipy.optimize import brentq  # not at import time: keeps `import tendril` light
+
     rod.require_perversion_regime("T_star")
     K = rod.K
     ks = np.linspace(0.0, K, 2001)[1:-1]

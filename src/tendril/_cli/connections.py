@@ -1,0 +1,59 @@
+"""``tendril connections``: symmetric heteroclinic or homoclinic connections at a tension."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .. import __version__
+from ..connections import KINDS, find_connections
+from ..helices import asymptotic_helix
+from .common import add_rod_options, rod_from_args, to_jsonable
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "connections", help="further connections at a tension: heteroclinic (R1) or homoclinic (R2)",
+        description="Symmetric connections leaving the helix X+ at tension T, classified by crossing, "
+                    "handedness reversals, loops and self-intersection (scaled units).")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--tension", type=float, help="T in (0, K^2/Gamma); default: the paper's mu = -0.1")
+    g.add_argument("--mu", type=float, help="mu = sqrt(T) - K/sqrt(Gamma) in (-K/sqrt(Gamma), 0)")
+    g.add_argument("--kappa", type=float, help="asymptotic curvature in (0, K)")
+    p.add_argument("--kind", choices=KINDS, default="heteroclinic",
+                   help="heteroclinic X+ -> X- (default) or homoclinic X+ -> X+")
+    p.add_argument("--max-crossings", type=int, default=3, help="largest crossing index of the centre (default 3)")
+    p.add_argument("--n-labels", type=int, default=720, help="orbits in the coarse scan (default 720)")
+    p.add_argument("--resolution", type=float, default=1e-5, help="finest label spacing (default 1e-5)")
+    add_rod_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    rod = rod_from_args(args)
+    mu = -0.1 if args.tension is None and args.mu is None and args.kappa is None else args.mu
+    h = asymptotic_helix(rod, args.tension, kappa=args.kappa, mu=mu)
+    found = find_connections(rod, h.tension, args.kind, args.max_crossings, n_labels=args.n_labels,
+                             resolution=args.resolution)
+    if args.json:
+        out = {"tendril_version": __version__,
+               "parameters": {"K": rod.K, "Lambda": rod.Lambda, "Gamma": rod.Gamma, "tension": h.tension,
+                              "mu": h.mu, "kappa": h.curvature, "kind": args.kind,
+                              "max_crossings": args.max_crossings, "n_labels": args.n_labels,
+                              "resolution": args.resolution},
+               "connections": [c.to_dict(contact=True) for c in found]}
+        json.dump(to_jsonable(out), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"{len(found)} {args.kind} connections within {args.max_crossings} crossings at T = {h.tension:.10g} "
+          f"(mu = {h.mu:.6g}, kappa = {h.curvature:.6g}; K={rod.K:g}, Lambda={rod.Lambda:.6g}, Gamma={rod.Gamma:.6g})")
+    cols = ("crossing", "F3(0)/T", "label", "reversals", "loops", "max curv.", "self-int.", "drift", "residual")
+    print("  " + "  ".join(f"{c:>10}" for c in cols))
+    for c in found:
+        d = c.diagnostics
+        row = (c.crossing, f"{c.centre[2] / c.tension:+.6f}", f"{c.label:.8f}", c.reversals, c.loops,
+               f"{c.max_curvature:.4f}", "yes" if c.self_intersecting else "no", f"{d.first_integral_drift:.1e}",
+               f"{max(d.residual, d.symmetry_residual):.1e}")
+        print("  " + "  ".join(f"{v!s:>10}" for v in row))
+    return 0

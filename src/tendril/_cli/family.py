@@ -1,0 +1,68 @@
+"""``tendril family``: the family of perversions along the tension, written to CSV or JSON."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from .._validate import ParameterError
+from ..family import perversion_family
+from ..perversion import METHODS
+from .common import add_rod_options, emit, rod_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("family", help="the family of perversions from 0.02 K to 0.98 K (continuation)",
+                       description="Perversions at N tensions whose asymptotic curvatures are evenly spaced "
+                       "in [0.02 K, 0.98 K] (or at given tensions), by continuation (section 7, Figs. 21-22).")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--n", type=int, help="number of members (default 200)")
+    g.add_argument("--tensions", help="comma-separated tensions instead of --n")
+    p.add_argument("--out", metavar="FILE", help="write the table to FILE (.csv or .json)")
+    p.add_argument("--method", choices=METHODS, default="auto", help="solver (default auto)")
+    p.add_argument("--tol", type=float, default=1e-10, help="target accuracy of each orbit (default 1e-10)")
+    p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    add_rod_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    rod = rod_from_args(args)
+    tensions = None
+    if args.tensions is not None:
+        try:
+            tensions = [float(x) for x in args.tensions.split(",") if x.strip()]
+        except ValueError:
+            raise ParameterError(f"--tensions = {args.tensions!r} is not a comma-separated list of numbers") from None
+    if args.out is not None and not args.out.lower().endswith((".csv", ".json")):
+        raise ParameterError(f"--out = {args.out!r} must end in .csv or .json")
+    progress = None if args.quiet else _progress
+    t0 = time.perf_counter()
+    fam = perversion_family(rod, tensions, n=args.n, method=args.method, tol=args.tol, progress=progress)
+    elapsed = time.perf_counter() - t0
+    if progress is not None:
+        sys.stderr.write("\n")
+    tb = fam.table
+    rows = {"members": len(fam), "parameter": fam.parameter, "time (s)": elapsed,
+            "kappa range": [float(tb["kappa"].min()), float(tb["kappa"].max())],
+            "width range": [float(tb["width"].min()), float(tb["width"].max())],
+            "length excess range": [float(tb["length_excess"].min()), float(tb["length_excess"].max())],
+            "max kappa3": float(tb["max_kappa3"].max()),
+            "methods": {m: int(np.sum(tb["method"] == m)) for m in sorted(set(tb["method"].tolist()))},
+            "max first-integral drift": float(tb["drift"].max()),
+            "max end distance": float(tb["end_distance"].max()),
+            "max connection residual": float(tb["connection_residual"].max())}
+    if args.out is not None:
+        rows["file"] = f"{args.out} ({fam.save(args.out)})"
+    emit(args, f"Perversion family (K={rod.K:g}, Lambda={rod.Lambda:g}, Gamma={rod.Gamma:g})", rows)
+    return 0
+
+
+def _progress(done: int, total: int) -> None:
+    width = 30
+    filled = int(width * done / total)
+    sys.stderr.write(f"\rfamily [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+    sys.stderr.flush()

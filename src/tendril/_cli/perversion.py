@@ -1,0 +1,100 @@
+"""``tendril perversion``: the perversion at one tension (section 7), with optional files."""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from .._io import write_text_atomic
+from ..perversion import METHODS, Perversion, solve_perversion
+from .common import add_rod_options, emit, rod_from_args, to_jsonable
+
+ORBIT_COLUMNS = ("s", "F1", "F2", "F3", "kappa1", "kappa2", "kappa3", "curvature")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("perversion", help="the perversion (heteroclinic orbit X+ -> X-) at a tension",
+                       description="The perversion joining the asymptotic helices at tension T (scaled "
+                       "units, section 7): summary, diagnostics and, with --out, the orbit and centerline.")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--tension", type=float, help="T in (0, K^2/Gamma)")
+    g.add_argument("--mu", type=float, help="mu = sqrt(T) - K/sqrt(Gamma) < 0 (default -0.1, Fig. 20)")
+    g.add_argument("--kappa", type=float, help="asymptotic curvature in (0, K)")
+    p.add_argument("--method", choices=METHODS, default="auto", help="solver (default auto)")
+    p.add_argument("--tol", type=float, default=1e-10, help="target accuracy of the orbit (default 1e-10)")
+    p.add_argument("--out", metavar="DIR", help="write perversion_orbit.csv, perversion.json and "
+                   "perversion_centerline.csv into DIR")
+    p.add_argument("--ds", type=float, default=0.05, help="arclength step of the written orbit (default 0.05)")
+    p.add_argument("--half-length", type=float, metavar="S",
+                   help="write s in [-S, S] (default: half the width plus two helix turns)")
+    add_rod_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from .._validate import check_real
+
+    rod = rod_from_args(args)
+    if args.tension is None and args.mu is None and args.kappa is None:
+        args.mu = -0.1
+    pv = solve_perversion(rod, args.tension, mu=args.mu, kappa=args.kappa, method=args.method, tol=args.tol)
+    rows = summary_rows(pv)
+    if args.out is not None:
+        ds = check_real("--ds", args.ds, lo=0.0)
+        S = 0.5 * pv.width + 4 * math.pi / pv.helix.wavenumber if args.half_length is None else \
+            check_real("--half-length", args.half_length, lo=0.0)
+        rows["files"] = write_files(pv, Path(args.out), S, ds)
+    emit(args, f"Perversion at T = {pv.tension:.12g} (K={rod.K:g}, Lambda={rod.Lambda:g}, Gamma={rod.Gamma:g})",
+         rows)
+    return 0
+
+
+def summary_rows(pv: Perversion) -> dict:
+    h, X0, d = pv.helix, pv.symmetry_point, pv.diagnostics
+    return {
+        "tension T": h.tension, "mu": h.mu, "asymptotic curvature kappa": h.curvature, "torsion tau": h.torsion,
+        "spectrum at X+-": h.spectrum, "kappa1(0)": float(X0[3]), "kappa2(0)": float(X0[4]),
+        "curvature(0)": math.hypot(X0[3], X0[4]), "width (1 % state distance)": pv.width,
+        "max kappa3": pv.max_twist_density, "total twist": pv.total_twist,
+        "axial length excess": pv.length_excess, "core half-length s_core": pv.s_core,
+        "method": d.method, "iterations": d.iterations, "time (s)": d.time_s,
+        "first-integral drift": d.first_integral_drift, "end distance": d.end_distance,
+        "connection residual": d.connection_residual,
+        "error estimate": d.error_estimate if math.isfinite(d.error_estimate) else "n/a (shooting)",
+    }
+
+
+def write_files(pv: Perversion, out: Path, half_length: float, ds: float) -> list[str]:
+    """Orbit CSV, JSON (parameters, version, diagnostics, summary) and, when tendril.frame is
+    available, the centerline CSV; every file written atomically.  Returns the paths."""
+    n = max(2, int(round(2 * half_length / ds)) + 1)
+    s = np.linspace(-half_length, half_length, n)
+    X = pv.evaluate(s)
+    orbit = np.column_stack([s, X, np.hypot(X[:, 3], X[:, 4])])
+    paths = [write_text_atomic(out / "perversion_orbit.csv", _csv(ORBIT_COLUMNS, orbit))]
+    try:
+        from ..frame import rod_shape
+    except ImportError:
+        print("tendril perversion: note: centerline not written (tendril.frame is not available)", file=sys.stderr)
+    else:
+        x = rod_shape(pv, s).x
+        paths.append(write_text_atomic(out / "perversion_centerline.csv", _csv(("s", "x", "y", "z"),
+                                                                                np.column_stack([s, x]))))
+    doc = {"tendril_version": __version__, **pv.to_dict(),
+           "files": {"orbit": "perversion_orbit.csv", "columns": list(ORBIT_COLUMNS),
+                     "half_length": half_length, "ds": float(s[1] - s[0])}}
+    paths.append(write_text_atomic(out / "perversion.json", json.dumps(to_jsonable(doc), indent=1)))
+    return [str(p) for p in paths]
+
+
+def _csv(columns: tuple[str, ...], data: np.ndarray) -> str:
+    buf = io.StringIO()
+    np.savetxt(buf, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
+    return buf.getvalue()

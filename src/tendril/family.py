@@ -1,0 +1,203 @@
+"""The family of perversions along a parameter (section 7, Figs. 21-22), by continuation.
+
+:func:`perversion_family` computes members one after the other, each predicted from its
+neighbours (:func:`tendril.perversion.continue_perversion`: extrapolated shooting labels, or
+extrapolated orbits in the collocation region), starting in the middle of the range where a
+perversion is found without a guess and sweeping to both ends.  The continued parameter is named,
+not hard-wired: the loop takes a function value -> (Rod, Helix); only "tension" is offered now.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import asdict
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import __version__
+from ._io import atomic_path
+from ._validate import ConvergenceError, ParameterError, check_choice, check_real
+from .helices import Helix, asymptotic_helix, tension_of_kappa
+from .perversion import METHODS, Perversion, continue_perversion
+from .rod import Rod
+
+__all__ = ["Family", "perversion_family", "continue_family", "PARAMETERS", "TABLE_COLUMNS"]
+
+PARAMETERS = ("tension",)
+
+#: Columns of :attr:`Family.table`, in order.
+TABLE_COLUMNS = ("T", "mu", "kappa", "tau", "kappa1_0", "kappa2_0", "curvature_0", "width", "total_twist",
+                 "length_excess", "max_kappa3", "s_core", "drift", "end_distance", "connection_residual",
+                 "error_estimate", "iterations", "time_s", "method")
+
+
+class Family:
+    """Perversions along a continued ``parameter`` with ``values``.
+
+    ``table``: dict of NumPy arrays, one entry per :data:`TABLE_COLUMNS` (``method`` is an array of
+    strings).  ``family[i]`` / ``family.members`` give the :class:`Perversion` objects; unless the
+    family was computed with ``dense=True`` they are rebuilt on demand from the stored half-orbit
+    nodes (a few hundred floats per member).
+    """
+
+    def __init__(self, parameter: str, values: NDArray, members: Sequence[Perversion], *, dense: bool) -> None:
+        self.parameter = parameter
+        self.values = np.asarray(values, dtype=float)
+        self.table = _table(members)
+        self.dense = dense
+        self._dense = list(members) if dense else None
+        self._compact = None if dense else [_Compact(pv) for pv in members]
+
+    def __len__(self) -> int:
+        return self.values.size
+
+    def __getitem__(self, i: int) -> Perversion:
+        if self._dense is not None:
+            return self._dense[i]
+        return self._compact[i].rebuild()
+
+    @property
+    def members(self) -> list[Perversion]:
+        return [self[i] for i in range(len(self))]
+
+    def to_dict(self) -> dict:
+        """JSON-ready: parameter, tendril version and the table as lists."""
+        return {"parameter": self.parameter, "tendril_version": __version__,
+                "table": {k: v.tolist() for k, v in self.table.items()}}
+
+    def to_csv_text(self) -> str:
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(TABLE_COLUMNS)
+        for i in range(len(self)):
+            w.writerow([self.table[c][i] if c == "method" else repr(float(self.table[c][i])) for c in TABLE_COLUMNS])
+        return buf.getvalue()
+
+    def save(self, path: str | os.PathLike) -> str:
+        """Write the table atomically as CSV (``.csv``) or JSON (``.json``); returns the format."""
+        ext = os.path.splitext(os.fspath(path))[1].lower()
+        if ext not in (".csv", ".json"):
+            raise ParameterError(f"output file {os.fspath(path)!r} has extension {ext!r}; valid: '.csv', '.json'")
+        with atomic_path(path) as tmp:
+            if ext == ".csv":
+                tmp.write_text(self.to_csv_text())
+            else:
+                tmp.write_text(json.dumps(self.to_dict(), indent=1))
+        return ext[1:]
+
+
+class _Compact:
+    """What is kept of a member when the family is not dense: enough to rebuild it exactly."""
+
+    def __init__(self, pv: Perversion) -> None:
+        self.rod, self.helix = pv.rod, pv.helix
+        self.s, self.Y = pv._s, pv._Y
+        self.diag = pv.diagnostics
+
+    def rebuild(self) -> Perversion:
+        from .shooting import fixed_point_subspaces
+
+        d = asdict(self.diag)
+        return Perversion(self.rod, self.helix, fixed_point_subspaces(self.rod, self.helix), self.s, self.Y,
+                          method=d["method"], iterations=d["iterations"],
+                          time_s=d["time_s"], tol=d["tol"], error_estimate=d["error_estimate"])
+
+
+def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: int | None = None,
+                      parameter: str = "tension", method: str = "auto", tol: float = 1e-10,
+                      dense: bool = False, progress: Callable[[int, int], None] | None = None) -> Family:
+    """The perversions of ``rod`` at the given ``tensions``, or at ``n`` (default 200) tensions whose
+    asymptotic curvatures are evenly spaced from 0.02 K to 0.98 K.
+
+    ``parameter`` names the continued parameter ("tension"); ``method``/``tol`` as in
+    :func:`tendril.solve_perversion`; ``dense`` keeps every member in memory (otherwise members are
+    rebuilt on demand from their nodes); ``progress(done, total)`` is called after each member.
+    """
+    check_choice("parameter", parameter, PARAMETERS)
+    check_choice("method", method, METHODS)
+    rod.require_perversion_regime("a perversion family")
+    if tensions is not None and n is not None:
+        raise ParameterError("give either tensions or n, not both")
+    if tensions is None:
+        if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer))):
+            raise ParameterError(f"n = {n!r} is not an integer; valid range: 2 <= n <= 100000")
+        n = 200 if n is None else int(check_real("n", n, lo=2, hi=100_000, lo_closed=True, hi_closed=True))
+        kappas = np.linspace(0.02 * rod.K, 0.98 * rod.K, n)
+        values = np.array([tension_of_kappa(rod, k) for k in kappas])
+    else:
+        values = np.asarray(tensions, dtype=float).ravel()
+        if values.size < 1:
+            raise ParameterError("tensions is empty; give at least one tension in (0, K^2/Gamma)")
+    members = continue_family(values, lambda T: (rod, asymptotic_helix(rod, T)), method=method, tol=tol,
+                              progress=progress)
+    return Family(parameter, values, members, dense=dense)
+
+
+def continue_family(values: NDArray, member_of: Callable[[float], tuple[Rod, Helix]], *, method: str = "auto",
+                    tol: float = 1e-10, progress: Callable[[int, int], None] | None = None) -> list[Perversion]:
+    """Continuation along ``values`` of a parameter; ``member_of(value)`` gives the (Rod, Helix)
+    of the member at that value (for "tension": the fixed rod and the asymptotic helix at T).
+
+    The sorted values are visited starting from the member whose asymptotic curvature is nearest
+    0.3 K (found without a guess) and sweeping up, then down; each member is predicted from up to
+    four neighbours.  A member that fails is approached through halved parameter steps.
+    Returns the members in the order of ``values``.
+    """
+    v_in = np.asarray(values, dtype=float)
+    order = np.argsort(v_in, kind="stable")
+    v = v_in[order]
+    specs = [member_of(float(x)) for x in v]
+    start = int(np.argmin([abs(h.curvature - 0.3 * r.K) for r, h in specs]))
+    out: list[Perversion] = [None] * len(v)  # type: ignore[list-item]
+    done = 0
+    for sweep in (range(start, len(v)), range(start - 1, -1, -1)):
+        # the downward sweep starts from the members just above the start
+        chain = [(v[j], out[j]) for j in range(min(start + 3, len(v) - 1), start - 1, -1)] if sweep.step < 0 else []
+        for j in sweep:
+            rod, helix = specs[j]
+            if chain and v[j] == chain[-1][0]:  # a repeated value: the same member
+                out[j] = chain[-1][1]
+            else:
+                out[j] = _member_with_halving(member_of, rod, helix, float(v[j]), chain, method, tol)
+                chain = (chain + [(float(v[j]), out[j])])[-4:]
+            done += 1
+            if progress is not None:
+                progress(done, len(v))
+    result: list[Perversion] = [None] * len(v)  # type: ignore[list-item]
+    for k, i in enumerate(order):
+        result[int(i)] = out[k]
+    return result
+
+
+def _member_with_halving(member_of: Callable[[float], tuple[Rod, Helix]], rod: Rod, helix: Helix, value: float,
+                         chain: list[tuple[float, Perversion]], method: str, tol: float,
+                         depth: int = 6) -> Perversion:
+    """continue_perversion; on failure, first the member halfway from the last solved one."""
+    try:
+        return continue_perversion(rod, helix, chain, parameter=value, method=method, tol=tol)
+    except ConvergenceError:
+        if not chain or depth == 0:
+            raise
+    mid_v = 0.5 * (chain[-1][0] + value)
+    mid = _member_with_halving(member_of, *member_of(mid_v), mid_v, chain, method, tol, depth - 1)
+    return _member_with_halving(member_of, rod, helix, value, (chain + [(mid_v, mid)])[-4:], method, tol,
+                                depth - 1)
+
+
+def _table(members: Sequence[Perversion]) -> dict[str, NDArray]:
+    rows = []
+    for pv in members:
+        h, X0, d = pv.helix, pv.symmetry_point, pv.diagnostics
+        rows.append((h.tension, h.mu, h.curvature, h.torsion, X0[3], X0[4], math.hypot(X0[3], X0[4]), pv.width,
+                     pv.total_twist, pv.length_excess, pv.max_twist_density, pv.s_core, d.first_integral_drift,
+                     d.end_distance, d.connection_residual, d.error_estimate, d.iterations, d.time_s, d.method))
+    cols = list(zip(*rows, strict=True)) if rows else [[] for _ in TABLE_COLUMNS]
+    table = {c: np.array(col, dtype=float) for c, col in zip(TABLE_COLUMNS[:-1], cols[:-1], strict=True)}
+    table["method"] = np.array(cols[-1], dtype=str)
+    return table

@@ -1,0 +1,454 @@
+"""The perversion: the heteroclinic orbit X+ -> X- of (26)-(31) joining the two asymptotic helices
+of opposite handedness (sections 3.2 and 7; ERRATA 9, 31, 32).
+
+:func:`solve_perversion` computes the half orbit from X+ to the symmetry point s = 0, where
+F = (0, 0, +T) (ERRATA 31: the crossing with F3 = -T is a different connection and is rejected);
+the other half follows from the reversibility R1 (32): X(s) = R1 X(-s).
+
+Methods (``method=``):
+
+* ``"shooting"``: reversible shooting from the 2-D unstable manifold of X+ to Fix(R1)
+  (:mod:`tendril.shooting`): fast, but above T* the unstable rates are real and the label of the
+  orbit is resolved only to about 3e-14 (delta/epsilon)^(rho2/rho1 - 1), which exceeds the
+  tolerance as T -> K^2/Gamma (NUMERICS.md).  It then raises :class:`ConvergenceError` at once.
+* ``"collocation"``: Gauss collocation of the half-orbit boundary value problem with projection
+  and level-set conditions (:mod:`tendril.collocation`); no conditioning limit, but it needs an
+  initial orbit, taken from shooting where shooting works and otherwise by continuation from there.
+* ``"auto"`` (default): shooting where its resolution bound is below tol/100 (everywhere below T*
+  and a little above it), collocation elsewhere; if the first choice fails the other is tried, so
+  ``auto`` fails only where both do.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _kernels as kn
+from . import shooting as _shooting
+from ._validate import ConvergenceError, check_choice, check_real
+from .collocation import collocate_half_orbit, mesh_step
+from .helices import Helix, T_star, asymptotic_helix, kappa_of_tension
+from .kirchhoff import R1
+from .orbit import RodOrbit
+from .rod import Rod
+from .shooting import (
+    Subspaces,
+    amplification,
+    fixed_point_subspaces,
+    level_set_deviation,
+    make_chart,
+    shoot_from_scratch,
+    solve_label,
+)
+
+__all__ = ["Perversion", "PerversionDiagnostics", "solve_perversion", "continue_perversion", "METHODS",
+           "WIDTH_FRACTION"]
+
+METHODS = ("auto", "shooting", "collocation")
+
+#: The width counts the arclength where |X(s) - X+-| exceeds this fraction of |X+ - X-|.
+WIDTH_FRACTION = 0.01
+
+
+@dataclass(frozen=True)
+class PerversionDiagnostics:
+    """How the orbit was computed and how good it is.
+
+    ``first_integral_drift``: max over the computed nodes of |I(X) - I(X+)| for (23)-(25);
+    ``end_distance``: |X(-s_core) - X+| (= |X(s_core) - X-|), where the linear tails take over;
+    ``connection_residual``: max(|F1|, |F2|, |kappa3|, |F3 - T|) at the symmetry point (Fix(R1));
+    ``method``, Newton ``iterations`` (shots, or collocation iterations), ``time_s``, ``tol``;
+    ``error_estimate``: the collocation discretisation error from a half-resolution solution (NaN
+    for shooting, whose integration error shows in the drift).
+    """
+
+    first_integral_drift: float
+    end_distance: float
+    connection_residual: float
+    method: str
+    iterations: int
+    time_s: float
+    tol: float
+    error_estimate: float
+
+
+class Perversion(RodOrbit):
+    """A perversion at tension T: the heteroclinic orbit X+ -> X-, s = 0 at its symmetry point.
+
+    Built by :func:`solve_perversion` from the half orbit on [-s_core, 0] (nodes ``s`` and
+    deviations ``Y`` = X - X+), evaluated by Hermite interpolation of degree 9 (X and four
+    derivatives from the ODE at the nodes) in between, by R1 for s > 0, and beyond |s| = s_core by
+    the linear flow on the unstable subspace of X+ (stable subspace of X-) fitted to the core end.
+    """
+
+    def __init__(self, rod: Rod, helix: Helix, sub: Subspaces, s: NDArray, Y: NDArray, *, method: str,
+                 iterations: int, time_s: float, tol: float, error_estimate: float = math.nan,
+                 label: float | None = None) -> None:
+        self.rod = rod
+        self._shot_label = label
+        self.helix = helix
+        self._sub = sub
+        self._s = np.ascontiguousarray(s, dtype=float)
+        self._Y = np.ascontiguousarray(Y, dtype=float)
+        self._coef = kn.hermite_coefficients(self._s, self._Y, helix.state, np.array([rod.K, rod.Lambda, rod.Gamma]))
+        self._xi = sub.Qu.T @ self._Y[0]
+        X0 = helix.state + self._Y[-1]
+        T = helix.tension
+        drift = float(np.max(np.abs(level_set_deviation(rod, helix.state, self._Y))))
+        self.diagnostics = PerversionDiagnostics(
+            first_integral_drift=drift, end_distance=float(np.linalg.norm(self._Y[0])),
+            connection_residual=float(max(abs(X0[0]), abs(X0[1]), abs(X0[5]), abs(X0[2] - T))),
+            method=method, iterations=int(iterations), time_s=float(time_s), tol=float(tol),
+            error_estimate=float(error_estimate))
+
+    # -- basic data -------------------------------------------------------------------------
+
+    @property
+    def tension(self) -> float:
+        return self.helix.tension
+
+    @property
+    def s_core(self) -> float:
+        """Half-length of the computed core [-s_core, s_core]; beyond it the tails are linear."""
+        return -float(self._s[0])
+
+    @property
+    def symmetry_point(self) -> NDArray:
+        """X(0) = (0, 0, T, kappa1(0), kappa2(0), 0), on Fix(R1) (ERRATA 31)."""
+        return self.helix.state + self._Y[-1]
+
+    @property
+    def nodes(self) -> tuple[NDArray, NDArray]:
+        """(s, X) at the computed nodes of the half orbit s in [-s_core, 0]."""
+        return self._s.copy(), self.helix.state + self._Y
+
+    @functools.cached_property
+    def _label(self) -> float:
+        """Label of this orbit in its own unstable-manifold chart (:class:`tendril.shooting.Chart`)."""
+        return make_chart(self._sub).locate(self._Y[0]) if self._shot_label is None else self._shot_label
+
+    # -- evaluation -------------------------------------------------------------------------
+
+    def evaluate(self, s: ArrayLike) -> NDArray:
+        """State (F1, F2, F3, kappa1, kappa2, kappa3) at arclength ``s``: (6,) for a scalar, else
+        s.shape + (6,).  Any |s|: beyond the core the tails follow the linearisation at X+-."""
+        s = np.asarray(s, dtype=float)
+        x = s.ravel()
+        out = np.empty((x.size, 6))
+        left = x <= 0.0
+        out[left] = self.helix.state + self.deviation(x[left])
+        out[~left] = R1(self.helix.state + self.deviation(-x[~left]))
+        return out[0] if s.ndim == 0 else out.reshape(s.shape + (6,))
+
+    def deviation(self, u: ArrayLike) -> NDArray:
+        """X(u) - X+ for u <= 0, shape (n, 6), with full relative precision in the tail."""
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        if np.any(u > 0):
+            raise ValueError("deviation(u) is defined for u <= 0 (the half orbit leaving X+)")
+        out = np.empty((u.size, 6))
+        core = u >= self._s[0]
+        if np.any(core):
+            buf = np.empty((int(np.count_nonzero(core)), 6))
+            kn.hermite_eval(self._s, self._coef, np.ascontiguousarray(u[core]), buf)
+            out[core] = buf
+        tail = ~core
+        if np.any(tail):
+            xi = kn.linear_flow(self._sub.Au, self._xi, u[tail] - self._s[0])  # (n, 2)
+            out[tail] = xi @ self._sub.Qu.T
+        return out
+
+    # -- summary quantities -----------------------------------------------------------------
+
+    @functools.cached_property
+    def width(self) -> float:
+        """Arclength over which |X(s) - X+-| > WIDTH_FRACTION |X+ - X-| (X+ for s < 0, X- for
+        s > 0): the "1 % state-distance measure" of NUMERICS.md; twice the outermost such s."""
+        thr = WIDTH_FRACTION * np.linalg.norm(self.helix.state - self.helix.state_minus)
+        s = self._s
+        grid = np.empty(2 * len(s) - 1)
+        grid[0::2], grid[1::2] = s, 0.5 * (s[:-1] + s[1:])
+        norms = np.linalg.norm(self.deviation(grid), axis=1)
+        i = int(np.argmax(norms > thr))
+        if i == 0:
+            return 2.0 * self.s_core
+        k = (i - 1) // 2  # the node interval that holds the crossing
+        h = s[k + 1] - s[k]
+        t = kn.hermite_norm_crossing(self._coef, k, (grid[i - 1] - s[k]) / h, (grid[i] - s[k]) / h, thr)
+        return -2.0 * (s[k] + t * h)
+
+    @functools.cached_property
+    def max_twist_density(self) -> float:
+        """Largest kappa3 along the orbit: the overshoot of the twist density beyond tau."""
+        i = int(np.argmax(self._Y[:, 5]))
+        top = kn.hermite_component_max(self._coef, max(i - 1, 0), min(i, len(self._s) - 2), 5)
+        return float(self.helix.state[5] + top)
+
+    @functools.cached_property
+    def _half_integrals(self) -> tuple[NDArray, NDArray]:
+        """(int_{-inf}^0 (X - X+) ds, int_0^inf (X - X-) ds): the left half by exact integration of
+        the interpolating polynomials, the right half by Gauss quadrature of :meth:`evaluate` (5
+        points per interval, exact for them), each plus the exact integral of its linear tail."""
+        h = np.diff(self._s)
+        tail = self._sub.Qu @ np.linalg.solve(self._sub.Au, self._xi)  # int_{-inf}^{s0} Qu e^{Au(u-s0)} xi du
+        left = h @ np.einsum("k,nkc->nc", 1.0 / np.arange(1, self._coef.shape[1] + 1), self._coef) + tail
+        xg, wg = _GAUSS
+        pts = (0.5 * (self._s[:-1] + self._s[1:]))[:, None] + 0.5 * h[:, None] * xg[None, :]
+        right = (0.5 * h[:, None] * wg[None, :]).ravel() @ (self.evaluate(-pts.ravel()) - self.helix.state_minus)
+        return left, right + R1(tail)
+
+    @property
+    def total_twist(self) -> float:
+        """Integral of kappa3 over the whole line, net of the helices' +-tau (over any symmetric
+        interval beyond the core the helix parts cancel): 0 by the R1 symmetry; computed, not assumed,
+        as the sum of both half-line quadratures."""
+        left, right = self._half_integrals
+        return float(left[5] + right[5])
+
+    @property
+    def length_excess(self) -> float:
+        """Axial length of the perverted rod minus that of a plain helix of the same arclength:
+        the integral of d3.e3 - tau/lambda = (F3 - F3(X+-))/T over the whole line (e3 = F/|F|,
+        so d3.e3 = F3/T; F3 = T tau/lambda on the helices, eq. (51))."""
+        left, right = self._half_integrals
+        return float((left[2] + right[2]) / self.tension)
+
+    # -- output ----------------------------------------------------------------------------
+
+    def to_dict(self) -> dict:
+        """Parameters, asymptotic helix, summary and diagnostics as plain JSON-ready values."""
+        h, X0 = self.helix, self.symmetry_point
+        return {
+            "parameters": {"K": self.rod.K, "Lambda": self.rod.Lambda, "Gamma": self.rod.Gamma,
+                           "tension": h.tension, "mu": h.mu},
+            "helix": {"curvature": h.curvature, "torsion": h.torsion, "gamma": h.gamma, "radius": h.radius,
+                      "pitch": h.pitch, "spectrum": h.spectrum, "rates": list(h.rates)},
+            "summary": {"symmetry_point": X0.tolist(), "kappa1_0": float(X0[3]), "kappa2_0": float(X0[4]),
+                        "curvature_0": float(math.hypot(X0[3], X0[4])), "width": self.width,
+                        "total_twist": self.total_twist, "length_excess": self.length_excess,
+                        "s_core": self.s_core},
+            "diagnostics": {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                            for k, v in asdict(self.diagnostics).items()},
+        }
+
+    def __repr__(self) -> str:
+        d = self.diagnostics
+        return (f"Perversion(T={self.tension:.10g}, kappa={self.helix.curvature:.10g}, width={self.width:.6g}, "
+                f"method={d.method!r}, drift={d.first_integral_drift:.2g})")
+
+
+# --------------------------------------------------------------------------------------------
+# interpolation helpers
+
+
+_GAUSS = np.polynomial.legendre.leggauss(kn.HERMITE_DERIVATIVES)
+
+# --------------------------------------------------------------------------------------------
+# solving
+
+
+def solve_perversion(rod: Rod, tension: float | None = None, *, mu: float | None = None,
+                     kappa: float | None = None, method: str = "auto", tol: float = 1e-10) -> Perversion:
+    """The perversion of ``rod`` at tension T (0 < T < K^2/Gamma), or given ``mu`` or the asymptotic
+    curvature ``kappa`` (as :func:`tendril.asymptotic_helix`).
+
+    ``method``: "auto" (default), "shooting" or "collocation" (see the module docstring).
+    ``tol``: target accuracy of the orbit (absolute, in the scaled state), 1e-13 <= tol <= 1e-4.
+
+    Raises :class:`ParameterError` for T outside (0, K^2/Gamma), Gamma >= 4/3 or tau0 != 0, and
+    :class:`ConvergenceError` (with the numbers) when the tolerance cannot be met.
+    """
+    method = check_choice("method", method, METHODS)
+    tol = check_real("tol", tol, lo=1e-13, hi=1e-4, lo_closed=True, hi_closed=True)
+    helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)
+    return continue_perversion(rod, helix, [], method=method, tol=tol)
+
+
+def continue_perversion(rod: Rod, helix: Helix, previous: Sequence[tuple[float, Perversion]], *,
+                        parameter: float | None = None, method: str = "auto", tol: float = 1e-10) -> Perversion:
+    """The perversion at ``helix`` predicted from ``previous`` = [(parameter value, Perversion), ...]
+    (neighbouring solutions along a continuation, most recent last; empty: from scratch).
+
+    ``parameter`` is this member's value of the continued parameter (the predictor extrapolates in
+    it); the default is the asymptotic curvature."""
+    t0 = time.perf_counter()
+    p = helix.curvature if parameter is None else parameter
+    sub = fixed_point_subspaces(rod, helix)
+    if method == "auto":
+        order = ("shooting", "collocation") if _shooting_resolves(helix, tol) else ("collocation", "shooting")
+    else:
+        order = (method,)
+    errors = []
+    for m in order:
+        try:
+            solver = _by_shooting if m == "shooting" else _by_collocation
+            return _certified(solver(rod, helix, sub, list(previous), p, tol, t0))
+        except ConvergenceError as e:
+            errors.append(f"{m}: {e}")
+    raise ConvergenceError(f"no perversion at T = {helix.tension:.12g} (kappa = {helix.curvature:.6g}): "
+                           + " | ".join(errors))
+
+
+def _certified(pv: Perversion) -> Perversion:
+    """``pv`` if its diagnostics meet its tolerance, else :class:`ConvergenceError` with the numbers."""
+    d = pv.diagnostics
+    bad = {name: value for name, value, limit in (
+        ("first-integral drift", d.first_integral_drift, d.tol),
+        ("connection residual", d.connection_residual, d.tol),
+        ("end distance", d.end_distance, 10 * _shooting.START_DISTANCE),
+        ("error estimate", d.error_estimate if math.isfinite(d.error_estimate) else 0.0, d.tol),
+    ) if not value <= limit}
+    if bad:
+        raise ConvergenceError(f"{d.method}: the orbit misses tol = {d.tol:.3g}: "
+                               + ", ".join(f"{k} = {v:.3g}" for k, v in bad.items()))
+    return pv
+
+
+def _label_resolution(helix: Helix) -> float:
+    """How well F2 at the crossing is resolved by the shooting label above T*: ~3e-14 times the
+    amplification (:func:`tendril.shooting.amplification`); below T* there is no such limit."""
+    return 3e-14 * amplification(helix) if helix.spectrum == "real" else 0.0
+
+
+def _shooting_resolves(helix: Helix, tol: float) -> bool:
+    return _label_resolution(helix) <= 0.01 * tol
+
+
+def _rtol(tol: float) -> float:
+    return min(1e-8, max(2e-14, 1e-2 * tol))
+
+
+def _slow_rate(helix: Helix) -> float:
+    """Real part of the slowest unstable eigenvalue at X+ (sigma or rho1): the tail decay rate."""
+    return helix.rates[0]
+
+
+def _by_shooting(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[float, Perversion]], p: float,
+                 tol: float, t0: float, *, anchored: bool = False) -> Perversion:
+    """Shooting from the predicted label (or from scratch; failing that, by continuation from the
+    anchor unless this is the anchor, ``anchored``)."""
+    if _label_resolution(helix) > 0.1 * tol:
+        raise ConvergenceError(
+            f"shooting cannot meet tol = {tol:.3g} here: the unstable rates are real with ratio "
+            f"{helix.rates[1] / helix.rates[0]:.4g}, so F2 is resolved only to ~3e-14 x {amplification(helix):.3g} "
+            f"= {_label_resolution(helix):.3g}; use method='collocation' (or 'auto')")
+    rtol = _rtol(tol)
+    chart = make_chart(sub)
+    shot = None
+    if previous:
+        label = _predict_label(previous, p)
+        try:
+            shot, it = solve_label(rod, sub, chart, label, rtol=rtol, tol=tol)
+        except ConvergenceError:
+            # the predictor missed the narrow window beside a jump: search around it
+            shot, it = shoot_from_scratch(rod, sub, chart, helix.tension, rtol=rtol, tol=tol, center=label,
+                                          half_width=0.5)
+    if shot is None:
+        try:
+            shot, it = shoot_from_scratch(rod, sub, chart, helix.tension, rtol=rtol, tol=tol)
+        except ConvergenceError:
+            if anchored:
+                raise
+            return _from_anchor(rod, helix, "shooting", tol, t0)
+    return Perversion(rod, helix, sub, shot.s - shot.s[-1], shot.Y, method="shooting", iterations=it,
+                      time_s=time.perf_counter() - t0, tol=tol, label=shot.label)
+
+
+def _predict_label(previous: list[tuple[float, Perversion]], p: float) -> float:
+    """Extrapolate (polynomially in the parameter, up to 4 members) the labels of the previous
+    orbits, each in its own chart (labels are invariant only under a member's own linear flow, so
+    an old start point must not be located in the new chart), unwrapped around the most recent."""
+    pts = previous[-4:]
+    labels = [pv._label for _, pv in pts]
+    labels = [labels[-1] + math.remainder(lab - labels[-1], 2 * math.pi) for lab in labels]
+    return _extrapolate([q for q, _ in pts], labels, p)
+
+
+def _extrapolate(ps: Sequence[float], values: Sequence, p: float):
+    """Lagrange extrapolation of values(ps) to p (values may be arrays)."""
+    out = 0.0
+    for j, (pj, vj) in enumerate(zip(ps, values, strict=True)):
+        w = 1.0
+        for k, pk in enumerate(ps):
+            if k != j:
+                w *= (p - pk) / (pj - pk)
+        out = out + w * vj
+    return out
+
+
+def _by_collocation(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[float, Perversion]], p: float,
+                    tol: float, t0: float) -> Perversion:
+    omega = _slow_rate(helix)
+    if not previous:
+        if not _shooting_resolves(helix, tol):
+            return _from_anchor(rod, helix, "collocation", tol, t0)
+        previous = [(p, _by_shooting(rod, helix, sub, [], p, tol, t0))]
+    pts = previous[-3:]
+    ps = [q for q, _ in pts]
+
+    def guess(s: NDArray) -> NDArray:
+        s = np.asarray(s, dtype=float)
+        ys = [pv.deviation(np.minimum(s * omega / _slow_rate(pv.helix), 0.0)) for _, pv in pts]
+        return _extrapolate(ps, ys, p)
+
+    # the core of the last orbit (beyond 1e-3 delta from X+) scaled to this tail rate, plus the
+    # linear tail down to START_DISTANCE and a factor 10 of margin
+    last = pts[-1][1]
+    delta = float(np.linalg.norm(helix.state - helix.state_minus))
+    core = -last._s[int(np.argmax(np.linalg.norm(last._Y, axis=1) >= 1e-3 * delta))]
+    length = core * _slow_rate(last.helix) / omega + math.log(1e-2 * delta / _shooting.START_DISTANCE) / omega
+    for _ in range(3):
+        sol = collocate_half_orbit(rod, sub, guess, length=length, step=mesh_step(helix.rates, helix.spectrum),
+                                   tol=tol)
+        norms = np.linalg.norm(sol.Y, axis=1)
+        if norms[0] <= _shooting.START_DISTANCE:
+            break
+        length += math.log(10 * norms[0] / _shooting.START_DISTANCE) / omega  # too short: extend the tail
+    else:
+        raise ConvergenceError(f"collocation: the orbit is still {norms[0]:.3g} from X+ at s = -{length:.6g}")
+    j = int(np.argmax(norms > _shooting.START_DISTANCE)) - 1  # trim to the last node within START_DISTANCE
+    return Perversion(rod, helix, sub, sol.s[j:], sol.Y[j:], method="collocation", iterations=sol.iterations,
+                      time_s=time.perf_counter() - t0, tol=tol, error_estimate=sol.error_estimate)
+
+
+@functools.lru_cache(maxsize=32)
+def _anchor_kappa(rod: Rod) -> float:
+    """Asymptotic curvature where the unstable pair is comfortably complex (1.5 kappa(T*)), from
+    which the perversion is found by shooting without a guess."""
+    return min(0.5 * rod.K, 1.5 * kappa_of_tension(rod, T_star(rod)))
+
+
+def _from_anchor(rod: Rod, helix: Helix, method: str, tol: float, t0: float) -> Perversion:
+    """Continuation in kappa from the anchor (:func:`_anchor_kappa`) to ``helix``: geometric steps,
+    shooting while it resolves the connection, then ``method``; a failed step is halved."""
+    k_a, k_t = _anchor_kappa(rod), helix.curvature
+    ratio = 0.9
+    n = max(2, math.ceil(abs(math.log(k_t / k_a)) / -math.log(ratio)))
+    path = list(np.geomspace(k_a, k_t, n + 1))[1:]
+    h_a = asymptotic_helix(rod, kappa=k_a)
+    anchor = _by_shooting(rod, h_a, fixed_point_subspaces(rod, h_a), [], k_a, tol, t0, anchored=True)
+    done: list[tuple[float, Perversion]] = [(k_a, anchor)]
+    its = anchor.diagnostics.iterations
+    while path:
+        k = float(path[0])
+        final = len(path) == 1
+        hk = helix if final else asymptotic_helix(rod, kappa=k)
+        try:
+            pv = continue_perversion(rod, hk, done[-4:], parameter=k, method=method if final else "auto", tol=tol)
+        except ConvergenceError:
+            if not done or abs(math.log(k / done[-1][0])) < 1e-4:
+                raise
+            path.insert(0, math.sqrt(k * done[-1][0]))  # halve the step
+            continue
+        its += pv.diagnostics.iterations
+        done.append((k, pv))
+        path.pop(0)
+    d = pv.diagnostics
+    return Perversion(rod, helix, pv._sub, pv._s, pv._Y, method=d.method, iterations=its,
+                      time_s=time.perf_counter() - t0, tol=tol, error_estimate=d.error_estimate)
