@@ -1044,3 +1044,54 @@ def make_figures(out_dir: str | Path, only: Iterable[int] | None = None, *, quic
         if progress:
             progress(i + 1, len(nums), k, out[k])
     return out
+
+
+# --- one perversion, for `tendril perversion --out` and the README's main job -----------------------
+
+def perversion_picture(orbit: RodOrbit, out_dir: str | Path, *, stem: str = "perversion",
+                       diameter: float = ROD_DIAMETER) -> tuple[Path, Path]:
+    """Draw one computed perversion: the rod as a shaded tube (right-handed part red, left-handed
+    blue), its orbit in the curvature-twist plane with the ellipse (50) and the helices X+-, and
+    curvature and twist density against arclength.  Writes ``stem``.png and ``stem``.pdf
+    atomically into ``out_dir`` and returns their paths."""
+    import matplotlib
+
+    from .frame import rod_shape
+    from .plotting import PAPER_RC, finish_rod_axes, plot_ellipse, plot_rods
+
+    h = orbit.helix
+    s_orbit = _orbit_grid(orbit)
+    S = 0.5 * float(orbit.width) + 3 * 2 * math.pi / h.wavenumber
+    out = Path(out_dir)
+    with matplotlib.rc_context(PAPER_RC):
+        fig = _new_figure(TWO_COL, 3.6)
+        ax3 = fig.add_axes([0.0, 0.62, 1.0, 0.32], projection="3d")
+        plot_rods([rod_shape(orbit, _ring_grid(orbit, S, False, diameter))], diameter, ax3)
+        finish_rod_axes(ax3, rect=[0.0, 0.62, 1.0, 0.32], scale_bar=5.0, scale_label="5 L")
+        _handedness_key(fig, x=0.99, y=0.60)
+        X = orbit.evaluate(s_orbit)
+        curv, tw = np.hypot(X[:, 3], X[:, 4]), X[:, 5]
+        a = fig.add_axes([0.08, 0.12, 0.38, 0.44])
+        plot_ellipse(orbit.rod, a, color="0.5", ls="--", lw=0.8, label="ellipse (50)")
+        a.plot(curv, tw, color="k", lw=1.1, label="perversion")
+        a.plot([h.curvature] * 2, [h.torsion, -h.torsion], "*", color="k", ms=7, label=r"helices $X_\pm$")
+        a.set_xlabel(r"curvature $\sqrt{\kappa_1^2+\kappa_2^2}$ [$1/L$]")
+        a.set_ylabel(r"twist density $\kappa_3$ [$1/L$]")
+        a.legend(fontsize=6, loc="center right")
+        b = fig.add_axes([0.58, 0.12, 0.39, 0.44])
+        win = np.abs(s_orbit) <= S
+        b.plot(s_orbit[win], curv[win], color="k", lw=1.0, label="curvature")
+        b.plot(s_orbit[win], tw[win], color="0.45", lw=1.0, ls="-.", label=r"twist density $\kappa_3$")
+        b.axhline(0.0, color="0.8", lw=0.5)
+        b.set_xlabel(r"arclength $s$ [$L$]")
+        b.legend(fontsize=6, loc="center right")
+        r = orbit.rod
+        fig.text(0.5, 0.995, rf"Perversion at $T={h.tension:.4g}$ ($\mu={h.mu:.3g}$), $K={r.K:g}$, "
+                 rf"$\Lambda={r.Lambda:g}$, $\Gamma={r.Gamma:g}$; rod diameter {diameter:g} L",
+                 ha="center", va="top", fontsize=8)
+        png, pdf = out / f"{stem}.png", out / f"{stem}.pdf"
+        with atomic_path(png) as tmp:
+            fig.savefig(tmp, format="png", metadata={"Software": f"tendril {__version__}"})
+        with atomic_path(pdf) as tmp:
+            fig.savefig(tmp, format="pdf", metadata={"Creator": f"tendril {__version__}", "CreationDate": None})
+    return png, pdf

@@ -29,9 +29,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--kappa", type=float, help="asymptotic curvature in (0, K)")
     p.add_argument("--method", choices=METHODS, default="auto", help="solver (default auto)")
     p.add_argument("--tol", type=float, default=1e-10, help="target accuracy of the orbit (default 1e-10)")
-    p.add_argument("--out", metavar="DIR", help="write perversion_orbit.csv, perversion.json and "
-                   "perversion_centerline.csv into DIR")
+    p.add_argument("--out", metavar="DIR", help="write perversion_orbit.csv, perversion.json, "
+                   "perversion_centerline.csv and the picture perversion.png/.pdf into DIR")
     p.add_argument("--ds", type=float, default=0.05, help="arclength step of the written orbit (default 0.05)")
+    p.add_argument("--no-picture", action="store_true",
+                   help="with --out, do not draw perversion.png/.pdf (drawing needs matplotlib)")
     p.add_argument("--half-length", type=float, metavar="S",
                    help="write s in [-S, S] (default: half the width plus two helix turns)")
     add_rod_options(p)
@@ -51,6 +53,10 @@ def run(args: argparse.Namespace) -> int:
         S = 0.5 * pv.width + 4 * math.pi / pv.helix.wavenumber if args.half_length is None else \
             check_real("--half-length", args.half_length, lo=0.0)
         rows["files"] = write_files(pv, Path(args.out), S, ds)
+        if not args.no_picture:
+            from ..figures import perversion_picture
+
+            rows["files"] += [str(p) for p in perversion_picture(pv, args.out)]
     emit(args, f"Perversion at T = {pv.tension:.12g} (K={rod.K:g}, Lambda={rod.Lambda:g}, Gamma={rod.Gamma:g})",
          rows)
     return 0
@@ -74,8 +80,8 @@ def summary_rows(pv: Perversion) -> dict:
 def write_files(pv: Perversion, out: Path, half_length: float, ds: float) -> list[str]:
     """Orbit CSV, JSON (parameters, version, diagnostics, summary) and, when tendril.frame is
     available, the centerline CSV; every file written atomically.  Returns the paths."""
-    n = max(2, int(round(2 * half_length / ds)) + 1)
-    s = np.linspace(-half_length, half_length, n)
+    m = max(1, math.ceil(half_length / ds))
+    s = ds * np.arange(-m, m + 1)  # symmetric, with the symmetry point s = 0 on the grid
     X = pv.evaluate(s)
     orbit = np.column_stack([s, X, np.hypot(X[:, 3], X[:, 4])])
     paths = [write_text_atomic(out / "perversion_orbit.csv", _csv(ORBIT_COLUMNS, orbit))]
