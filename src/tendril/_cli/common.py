@@ -12,7 +12,8 @@ import numpy as np
 from .._validate import ParameterError
 from ..rod import CrossSection, Rod
 
-__all__ = ["add_rod_options", "add_material_options", "rod_from_args", "emit", "to_jsonable"]
+__all__ = ["add_rod_options", "add_material_options", "add_tension_options", "tension_choice", "rod_from_args",
+           "emit", "to_jsonable"]
 
 
 def add_rod_options(p: argparse.ArgumentParser) -> None:
@@ -31,6 +32,27 @@ def add_material_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--poisson", type=float, help="Poisson ratio in (-1, 0.5]")
     g.add_argument("--wire-diameter", type=float, help="diameter of the round cross-section in m")
     g.add_argument("--curvature", type=float, help="intrinsic curvature in 1/m")
+
+
+def add_tension_options(p: argparse.ArgumentParser, *, default: str) -> None:
+    """One of --tension, --mu, --kappa: which asymptotic helices (section 3.2); ``default`` says
+    what is used when none is given."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--tension", type=float, help=f"T in (0, K^2/Gamma); default: {default}")
+    g.add_argument("--mu", type=float, help="mu = sqrt(T) - K/sqrt(Gamma) in (-K/sqrt(Gamma), 0)")
+    g.add_argument("--kappa", type=float, help="asymptotic curvature in (0, K)")
+
+
+def tension_choice(args: argparse.Namespace, rod: Rod, *, default_mu: float | None = None) -> dict[str, float | None]:
+    """Keywords ``tension``, ``mu``, ``kappa`` for asymptotic_helix / solve_perversion from the options
+    of :func:`add_tension_options`; with none given, ``mu = default_mu`` or else T = K^2/(2 Gamma)."""
+    choice = {"tension": args.tension, "mu": args.mu, "kappa": args.kappa}
+    if all(v is None for v in choice.values()):
+        if default_mu is not None:
+            choice["mu"] = default_mu
+        else:
+            choice["tension"] = 0.5 * rod.critical_tension
+    return choice
 
 
 def rod_from_args(args: argparse.Namespace) -> Rod:

@@ -9,7 +9,7 @@ import sys
 from .. import __version__
 from ..connections import KINDS, find_connections
 from ..helices import asymptotic_helix
-from .common import add_rod_options, rod_from_args, to_jsonable
+from .common import add_rod_options, add_tension_options, rod_from_args, tension_choice, to_jsonable
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -17,10 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "connections", help="further connections at a tension: heteroclinic (R1) or homoclinic (R2)",
         description="Symmetric connections leaving the helix X+ at tension T, classified by crossing, "
                     "handedness reversals, loops and self-intersection (scaled units).")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--tension", type=float, help="T in (0, K^2/Gamma); default: the paper's mu = -0.1")
-    g.add_argument("--mu", type=float, help="mu = sqrt(T) - K/sqrt(Gamma) in (-K/sqrt(Gamma), 0)")
-    g.add_argument("--kappa", type=float, help="asymptotic curvature in (0, K)")
+    add_tension_options(p, default="the paper's mu = -0.1")
     p.add_argument("--kind", choices=KINDS, default="heteroclinic",
                    help="heteroclinic X+ -> X- (default) or homoclinic X+ -> X+")
     p.add_argument("--max-crossings", type=int, default=3, help="largest crossing index of the centre (default 3)")
@@ -32,8 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
-    mu = -0.1 if args.tension is None and args.mu is None and args.kappa is None else args.mu
-    h = asymptotic_helix(rod, args.tension, kappa=args.kappa, mu=mu)
+    h = asymptotic_helix(rod, **tension_choice(args, rod, default_mu=-0.1))
     found = find_connections(rod, h.tension, args.kind, args.max_crossings, n_labels=args.n_labels,
                              resolution=args.resolution)
     if args.json:

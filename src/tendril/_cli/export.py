@@ -14,7 +14,7 @@ from ..mesh import tube_mesh
 from ..orbit import RodOrbit
 from ..rod import Rod
 from ..rod_contact import max_diameter
-from .common import add_rod_options, emit, rod_from_args
+from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,9 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Write a perversion (or, with --helix, its asymptotic helix) as a VTK "
                                    "PolyData polyline with radius, curvature and twist as point data, or as "
                                    "a tube mesh of diameter D (OBJ for Blender, STL for 3-D printing).")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--tension", type=float, help="T in (0, K^2/Gamma); default K^2/(2 Gamma)")
-    g.add_argument("--mu", type=float, help="mu = sqrt(T) - K/sqrt(Gamma) in (-K/sqrt(Gamma), 0)")
+    add_tension_options(p, default="K^2/(2 Gamma)")
     p.add_argument("--diameter", type=float, required=True, help="rod diameter D > 0 (tube radius D/2)")
     p.add_argument("--out", required=True, help="output file")
     p.add_argument("--format", choices=FORMATS, help="file format (default: from the --out suffix)")
@@ -44,15 +42,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _orbit(rod: Rod, args: argparse.Namespace) -> RodOrbit:
     if args.helix:
-        return HelixOrbit(rod, args.tension, mu=args.mu)
+        return HelixOrbit(rod, **tension_choice(args, rod))
     try:
         from ..perversion import solve_perversion
     except ImportError:
         raise ParameterError("the perversion solver (tendril.perversion) is not available in this "
                              "installation; use --helix to export the asymptotic helix") from None
-    if args.mu is not None:
-        return solve_perversion(rod, mu=args.mu)
-    return solve_perversion(rod, args.tension)
+    return solve_perversion(rod, **tension_choice(args, rod))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,8 +59,6 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"format = {fmt!r} is not known (from --out {args.out!r}); choose one of "
                              f"{', '.join(FORMATS)} with --format")
     rpl = check_real("rings-per-length", args.rings_per_length, lo=0.0)
-    if args.mu is None and args.tension is None:
-        args.tension = 0.5 * rod.critical_tension
     orbit = _orbit(rod, args)
     if args.length is None:
         s_range = None

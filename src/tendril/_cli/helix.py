@@ -5,17 +5,20 @@ from __future__ import annotations
 import argparse
 
 from ..helices import T_star, asymptotic_helix
-from .common import add_material_options, add_rod_options, emit, rod_from_args
+from .common import (
+    add_material_options,
+    add_rod_options,
+    add_tension_options,
+    emit,
+    rod_from_args,
+    tension_choice,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("helix", help="asymptotic helices X+- at a tension (eqs. (50)-(57))",
                        description="Asymptotic helices of a perversion at tension T (scaled units).")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--tension", type=float,
-                   help="T in (0, K^2/Gamma) (N with SI input); default K^2/(2 Gamma)")
-    g.add_argument("--mu", type=float, help="mu = sqrt(T) - K/sqrt(Gamma) in (-K/sqrt(Gamma), 0)")
-    g.add_argument("--kappa", type=float, help="asymptotic curvature in (0, K)")
+    add_tension_options(p, default="K^2/(2 Gamma) (N with SI input)")
     add_rod_options(p)
     add_material_options(p)
     p.set_defaults(func=run)
@@ -24,12 +27,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
     si = rod.scales is not None
-    tension = args.tension
-    if args.mu is None and args.kappa is None and tension is None:
-        tension = 0.5 * rod.critical_tension
-    elif si and tension is not None:
-        tension = rod.scales.from_si(tension, "force")
-    h = asymptotic_helix(rod, tension, kappa=args.kappa, mu=args.mu)
+    choice = tension_choice(args, rod)
+    if si and args.tension is not None:
+        choice["tension"] = rod.scales.from_si(args.tension, "force")
+    h = asymptotic_helix(rod, **choice)
     rows = {
         "tension T": h.tension, "mu": h.mu, "curvature kappa": h.curvature, "torsion tau": h.torsion,
         "gamma": h.gamma, "radius": h.radius, "pitch": h.pitch, "handedness (X+)": h.handedness,

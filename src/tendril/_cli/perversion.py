@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from .._io import write_text_atomic
 from ..perversion import METHODS, Perversion, solve_perversion
-from .common import add_rod_options, emit, rod_from_args, to_jsonable
+from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice, to_jsonable
 
 ORBIT_COLUMNS = ("s", "F1", "F2", "F3", "kappa1", "kappa2", "kappa3", "curvature")
 
@@ -23,10 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("perversion", help="the perversion (heteroclinic orbit X+ -> X-) at a tension",
                        description="The perversion joining the asymptotic helices at tension T (scaled "
                        "units, section 7): summary, diagnostics and, with --out, the orbit and centerline.")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--tension", type=float, help="T in (0, K^2/Gamma)")
-    g.add_argument("--mu", type=float, help="mu = sqrt(T) - K/sqrt(Gamma) < 0 (default -0.1, Fig. 20)")
-    g.add_argument("--kappa", type=float, help="asymptotic curvature in (0, K)")
+    add_tension_options(p, default="the paper's mu = -0.1 (Fig. 20)")
     p.add_argument("--method", choices=METHODS, default="auto", help="solver (default auto)")
     p.add_argument("--tol", type=float, default=1e-10, help="target accuracy of the orbit (default 1e-10)")
     p.add_argument("--out", metavar="DIR", help="write perversion_orbit.csv, perversion.json, "
@@ -44,9 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from .._validate import check_real
 
     rod = rod_from_args(args)
-    if args.tension is None and args.mu is None and args.kappa is None:
-        args.mu = -0.1
-    pv = solve_perversion(rod, args.tension, mu=args.mu, kappa=args.kappa, method=args.method, tol=args.tol)
+    pv = solve_perversion(rod, **tension_choice(args, rod, default_mu=-0.1), method=args.method, tol=args.tol)
     rows = summary_rows(pv)
     if args.out is not None:
         ds = check_real("--ds", args.ds, lo=0.0)
