@@ -23,9 +23,10 @@ import math
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
-__all__ = ["HAVE_NUMBA", "jit", "dev_rhs", "dop853", "level_set_deviation", "expm2", "linear_flow", "flow_to_radius", "manifold_start",
+__all__ = ["HAVE_NUMBA", "jit", "dev_rhs", "dop853", "fixed_point_jacobian", "fixed_point_bases", "level_set_deviation", "expm2", "linear_flow", "flow_to_radius", "manifold_start",
            "shoot", "gauss_newton_system", "gauss_stage_guess", "gauss_update", "bvp_banded_solve",
            "hermite_coefficients", "hermite_eval", "hermite_component_max", "hermite_norm_crossing",
+           "hermite_summary",
            "HERMITE_DERIVATIVES", "GAUSS_A", "GAUSS_B", "GAUSS_C", "EVENT_FOUND", "EVENT_SPAN_END",
            "EVENT_MAX_STEPS", "EVENT_FAILED"]
 
@@ -328,6 +329,74 @@ def _level_set2(Xs, p, Y, r, Gr):
     Gr[0, 5] = 2 * G * (a[5] + Y[5])
     for j in range(3):
         Gr[1, j] = 2 * (a[j] + Y[j])
+
+
+@jit
+def fixed_point_jacobian(Xs, p):
+    """g'(X*) (6, 6) at the fixed point X* (eqs. (26)-(31) differentiated, tau0 = 0)."""
+    J = np.empty((6, 6))
+    _jac_dev(np.zeros(6), Xs, p, J)
+    return J
+
+
+@jit
+def _normalize(v):
+    nrm = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2 + v[3] ** 2 + v[4] ** 2 + v[5] ** 2)
+    for i in range(6):
+        v[i] /= nrm
+
+
+@jit
+def fixed_point_bases(Q, J, k, tau, K, G):
+    """(Qu, Au, Qc) of :class:`tendril.shooting.Subspaces` from the leading Schur vectors ``Q`` (6, 2)
+    of J = g'(X+) (any orthonormal basis of E^u): Qu oriented by the coordinate axes (first
+    vector along the projection of the kappa3 axis, second with positive F2 component),
+    Au = Qu^T J Qu, and Qc the orthonormalised tangent of the helix family (35)-(36) at curvature
+    ``k``, torsion ``tau`` (K, G = Gamma)."""
+    Qu = np.empty((6, 2))
+    u1 = np.empty(6)
+    u2 = np.empty(6)
+    for i in range(6):
+        u1[i] = Q[i, 0] * Q[5, 0] + Q[i, 1] * Q[5, 1]
+        u2[i] = Q[i, 0] * Q[1, 0] + Q[i, 1] * Q[1, 1]
+    _normalize(u1)
+    d = 0.0
+    for i in range(6):
+        d += u2[i] * u1[i]
+    for i in range(6):
+        u2[i] -= d * u1[i]
+    _normalize(u2)
+    for i in range(6):
+        Qu[i, 0] = u1[i]
+        Qu[i, 1] = u2[i]
+    Au = np.zeros((2, 2))
+    for a in range(2):
+        for b in range(2):
+            acc = 0.0
+            for i in range(6):
+                row = 0.0
+                for j in range(6):
+                    row += J[i, j] * Qu[j, b]
+                acc += Qu[i, a] * row
+            Au[a, b] = acc
+    g = K / k - 1.0 + G
+    dg = -K / (k * k)
+    c1 = np.zeros(6)
+    c2 = np.zeros(6)
+    c1[0], c1[2], c1[3] = tau * (g + k * dg), dg * tau * tau, 1.0
+    c2[0], c2[2], c2[5] = g * k, 2.0 * g * tau, 1.0
+    _normalize(c1)
+    d = 0.0
+    for i in range(6):
+        d += c2[i] * c1[i]
+    for i in range(6):
+        c2[i] -= d * c1[i]
+    _normalize(c2)
+    Qc = np.empty((6, 2))
+    for i in range(6):
+        Qc[i, 0] = c1[i]
+        Qc[i, 1] = c2[i]
+    return Qu, Au, Qc
 
 
 @jit
@@ -809,7 +878,9 @@ def hermite_coefficients(s, Y, Xs, p):
             for d in range(nd):
                 c0 = D[i, d, q] * hp
                 c1 = D[i + 1, d, q] * hp
-                for r in range(2 * nd):
+                # rows r < nd are the Taylor coefficients at t = 0: only (r, r) is nonzero there
+                coef[i, d, q] += _HERMITE[d, d] * c0
+                for r in range(nd, 2 * nd):
                     coef[i, r, q] += _HERMITE[r, d] * c0 + _HERMITE[r, nd + d] * c1
                 hp *= h
     return coef
@@ -839,6 +910,16 @@ def hermite_eval(s, coef, u, out):
 
 
 @jit
+def _poly_val(coef, i, q, t):
+    """Component q of interval i's polynomial at t (Horner)."""
+    m = coef.shape[1]
+    v = coef[i, m - 1, q]
+    for r in range(m - 2, -1, -1):
+        v = v * t + coef[i, r, q]
+    return v
+
+
+@jit
 def _poly_d2(coef, i, q, t):
     """Value and first two t-derivatives of component q of interval i's polynomial at t."""
     m = coef.shape[1]
@@ -854,26 +935,29 @@ def _poly_d2(coef, i, q, t):
 
 @jit
 def hermite_component_max(coef, i0, i1, q):
-    """Largest value of component q of the piecewise polynomial over intervals i0..i1: sampling,
-    then Newton's method on the derivative from the best sample."""
-    best, bi, bt = -np.inf, i0, 0.0
+    """Largest value of component q of the piecewise polynomial over intervals i0..i1: in each,
+    sampling, then Newton's method on the derivative from the best sample (each interval on its
+    own, so that a maximum just beside a node is not lost to the neighbouring interval's endpoint)."""
+    best = -np.inf
     for i in range(i0, i1 + 1):
+        top, bt = -np.inf, 0.0
         for j in range(65):
             t = j / 64.0
-            v = _poly_d2(coef, i, q, t)[0]
-            if v > best:
-                best, bi, bt = v, i, t
-    t = bt
-    for _ in range(50):
-        v, d1, d2 = _poly_d2(coef, bi, q, t)
-        if d2 >= 0.0:
-            break
-        tn = min(1.0, max(0.0, t - d1 / d2))
-        if abs(tn - t) < 1e-15:
+            v = _poly_val(coef, i, q, t)
+            if v > top:
+                top, bt = v, t
+        t = bt
+        for _ in range(50):
+            v, d1, d2 = _poly_d2(coef, i, q, t)
+            if d2 >= 0.0:
+                break
+            tn = min(1.0, max(0.0, t - d1 / d2))
+            if abs(tn - t) < 1e-15:
+                t = tn
+                break
             t = tn
-            break
-        t = tn
-    return max(best, _poly_d2(coef, bi, q, t)[0])
+        best = max(best, top, _poly_val(coef, i, q, t))
+    return best
 
 
 @jit
@@ -902,3 +986,62 @@ def hermite_norm_crossing(coef, i, lo, hi, thr):
             return tn
         t = tn
     return t
+
+
+@jit
+def hermite_summary(s, coef, Y, thr, moments):
+    """The summary quantities of a stored half orbit (:class:`tendril.perversion.Perversion`) from
+    the piecewise polynomial of :func:`hermite_coefficients`, in one pass:
+
+    * ``u_cross``: the outermost u where |p(u)| crosses ``thr`` (sampled at the nodes and the
+      interval midpoints, then :func:`hermite_norm_crossing`), or s[0] if |p| > thr already there;
+    * ``top``: the largest value of component 5 (:func:`hermite_component_max` around the largest node value);
+    * ``exact`` (6,): the integral of p over [s0, s_end] by exact integration of the polynomials;
+    * ``gauss`` (6,): the same integral by a Gauss rule in every interval, an independent check of
+      ``exact``: ``moments[k]`` = sum_j w_j t_j^k for its nodes t_j and weights w_j on [0, 1] (the
+      rule applied to each monomial; = 1/(k+1) up to rounding where it is exact).
+    """
+    n = s.shape[0]
+    m = coef.shape[1]
+    thr2 = thr * thr
+    # width: the first grid point (nodes and midpoints, in order) with |p| > thr
+    u_cross = s[0]
+    for g in range(2 * n - 1):
+        k = g // 2
+        if g == 2 * n - 2:  # the last node, at t = 1 of the last interval
+            k = n - 2
+            t = 1.0
+        elif g % 2 == 0:
+            t = 0.0
+        else:
+            t = (0.5 * (s[k] + s[k + 1]) - s[k]) / (s[k + 1] - s[k])
+        nrm2 = 0.0
+        for q in range(6):
+            nrm2 += _poly_val(coef, k, q, t) ** 2
+        if nrm2 > thr2:
+            if g > 0:
+                kk = (g - 1) // 2
+                h = s[kk + 1] - s[kk]
+                x0 = (0.5 * (s[kk] + s[kk + 1]) - s[kk]) / h if (g - 1) % 2 == 1 else 0.0
+                x1 = (0.5 * (s[kk] + s[kk + 1]) - s[kk]) / h if g % 2 == 1 else 1.0
+                u_cross = s[kk] + hermite_norm_crossing(coef, kk, x0, x1, thr) * h
+            break
+    # max of component 5 around the largest node value
+    im = 0
+    for i in range(1, n):
+        if Y[i, 5] > Y[im, 5]:
+            im = i
+    top = hermite_component_max(coef, max(im - 1, 0), min(im, n - 2), 5)
+    exact = np.zeros(6)
+    gauss = np.zeros(6)
+    for i in range(n - 1):
+        h = s[i + 1] - s[i]
+        for q in range(6):
+            acc = 0.0
+            acc_g = 0.0
+            for r in range(m):
+                acc += coef[i, r, q] / (r + 1)
+                acc_g += coef[i, r, q] * moments[r]
+            exact[q] += h * acc
+            gauss[q] += h * acc_g
+    return u_cross, top, exact, gauss

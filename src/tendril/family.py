@@ -31,6 +31,10 @@ __all__ = ["Family", "perversion_family", "continue_family", "PARAMETERS", "TABL
 
 PARAMETERS = ("tension",)
 
+#: Neighbours a member is predicted from (:func:`tendril.perversion.continue_perversion` uses up to
+#: six for the shooting labels: along the default family that leaves most first shots within 1e-8).
+_CHAIN = 6
+
 #: Columns of :attr:`Family.table`, in order.
 TABLE_COLUMNS = ("T", "mu", "kappa", "tau", "kappa1_0", "kappa2_0", "curvature_0", "width", "total_twist",
                  "length_excess", "max_kappa3", "s_core", "drift", "end_distance", "connection_residual",
@@ -146,7 +150,7 @@ def continue_family(values: NDArray, member_of: Callable[[float], tuple[Rod, Hel
 
     The sorted values are visited starting from the member whose asymptotic curvature is nearest
     0.3 K (found without a guess) and sweeping up, then down; each member is predicted from up to
-    four neighbours.  A member that fails is approached through halved parameter steps.
+    ``_CHAIN`` (six) neighbours.  A member that fails is approached through halved parameter steps.
     Returns the members in the order of ``values``.
     """
     v_in = np.asarray(values, dtype=float)
@@ -158,14 +162,14 @@ def continue_family(values: NDArray, member_of: Callable[[float], tuple[Rod, Hel
     done = 0
     for sweep in (range(start, len(v)), range(start - 1, -1, -1)):
         # the downward sweep starts from the members just above the start
-        chain = [(v[j], out[j]) for j in range(min(start + 3, len(v) - 1), start - 1, -1)] if sweep.step < 0 else []
+        chain = [(v[j], out[j]) for j in range(min(start + _CHAIN - 1, len(v) - 1), start - 1, -1)] if sweep.step < 0 else []
         for j in sweep:
             rod, helix = specs[j]
             if chain and v[j] == chain[-1][0]:  # a repeated value: the same member
                 out[j] = chain[-1][1]
             else:
                 out[j] = _member_with_halving(member_of, rod, helix, float(v[j]), chain, method, tol)
-                chain = (chain + [(float(v[j]), out[j])])[-4:]
+                chain = (chain + [(float(v[j]), out[j])])[-_CHAIN:]
             done += 1
             if progress is not None:
                 progress(done, len(v))
@@ -186,7 +190,7 @@ def _member_with_halving(member_of: Callable[[float], tuple[Rod, Helix]], rod: R
             raise
     mid_v = 0.5 * (chain[-1][0] + value)
     mid = _member_with_halving(member_of, *member_of(mid_v), mid_v, chain, method, tol, depth - 1)
-    return _member_with_halving(member_of, rod, helix, value, (chain + [(mid_v, mid)])[-4:], method, tol,
+    return _member_with_halving(member_of, rod, helix, value, (chain + [(mid_v, mid)])[-_CHAIN:], method, tol,
                                 depth - 1)
 
 

@@ -167,41 +167,33 @@ class Perversion(RodOrbit):
     # -- summary quantities -----------------------------------------------------------------
 
     @functools.cached_property
+    def _summary(self) -> tuple[float, float, NDArray, NDArray]:
+        """(u_cross, top, exact, gauss) of :func:`tendril._kernels.hermite_summary` for the core
+        polynomials (width threshold WIDTH_FRACTION |X+ - X-|, Gauss rule :data:`_GAUSS_MOMENTS`)."""
+        thr = WIDTH_FRACTION * float(np.linalg.norm(self.helix.state - self.helix.state_minus))
+        return kn.hermite_summary(self._s, self._coef, self._Y, thr, _GAUSS_MOMENTS)
+
+    @property
     def width(self) -> float:
         """Arclength over which |X(s) - X+-| > WIDTH_FRACTION |X+ - X-| (X+ for s < 0, X- for
-        s > 0): the "1 % state-distance measure" of NUMERICS.md; twice the outermost such s."""
-        thr = WIDTH_FRACTION * np.linalg.norm(self.helix.state - self.helix.state_minus)
-        s = self._s
-        grid = np.empty(2 * len(s) - 1)
-        grid[0::2], grid[1::2] = s, 0.5 * (s[:-1] + s[1:])
-        norms = np.linalg.norm(self.deviation(grid), axis=1)
-        i = int(np.argmax(norms > thr))
-        if i == 0:
-            return 2.0 * self.s_core
-        k = (i - 1) // 2  # the node interval that holds the crossing
-        h = s[k + 1] - s[k]
-        t = kn.hermite_norm_crossing(self._coef, k, (grid[i - 1] - s[k]) / h, (grid[i] - s[k]) / h, thr)
-        return -2.0 * (s[k] + t * h)
+        s > 0): the "1 % state-distance measure" of NUMERICS.md; twice the outermost such s (the
+        crossing bracketed on the nodes and interval midpoints, then located on the interpolant)."""
+        return -2.0 * float(self._summary[0])
 
-    @functools.cached_property
+    @property
     def max_twist_density(self) -> float:
         """Largest kappa3 along the orbit: the overshoot of the twist density beyond tau."""
-        i = int(np.argmax(self._Y[:, 5]))
-        top = kn.hermite_component_max(self._coef, max(i - 1, 0), min(i, len(self._s) - 2), 5)
-        return float(self.helix.state[5] + top)
+        return float(self.helix.state[5] + self._summary[1])
 
     @functools.cached_property
     def _half_integrals(self) -> tuple[NDArray, NDArray]:
         """(int_{-inf}^0 (X - X+) ds, int_0^inf (X - X-) ds): the left half by exact integration of
-        the interpolating polynomials, the right half by Gauss quadrature of :meth:`evaluate` (5
-        points per interval, exact for them), each plus the exact integral of its linear tail."""
-        h = np.diff(self._s)
+        the interpolating polynomials, the right half, X(s) = R1 X(-s), by Gauss quadrature of them
+        (5 points per interval, exact for them), each plus the exact integral of its linear tail."""
+        _, _, exact, gauss = self._summary
         tail = self._sub.Qu @ np.linalg.solve(self._sub.Au, self._xi)  # int_{-inf}^{s0} Qu e^{Au(u-s0)} xi du
-        left = h @ np.einsum("k,nkc->nc", 1.0 / np.arange(1, self._coef.shape[1] + 1), self._coef) + tail
-        xg, wg = _GAUSS
-        pts = (0.5 * (self._s[:-1] + self._s[1:]))[:, None] + 0.5 * h[:, None] * xg[None, :]
-        right = (0.5 * h[:, None] * wg[None, :]).ravel() @ (self.evaluate(-pts.ravel()) - self.helix.state_minus)
-        return left, right + R1(tail)
+        shift = self.s_core * (R1(self.helix.state) - self.helix.state_minus)  # 0: R1 X+ = X-
+        return exact + tail, R1(gauss + tail) + shift
 
     @property
     def total_twist(self) -> float:
@@ -247,7 +239,15 @@ class Perversion(RodOrbit):
 # interpolation helpers
 
 
-_GAUSS = np.polynomial.legendre.leggauss(kn.HERMITE_DERIVATIVES)
+def _gauss_moments(n_points: int, degree: int) -> NDArray:
+    """sum_j w_j t_j^k, k < degree, for the n-point Gauss-Legendre rule on [0, 1]."""
+    x, w = np.polynomial.legendre.leggauss(n_points)
+    t = 0.5 + 0.5 * x
+    return np.array([0.5 * w @ t**k for k in range(degree)])
+
+
+#: The 5-point Gauss rule (exact to degree 9, the interpolants' degree) applied to t^k.
+_GAUSS_MOMENTS = _gauss_moments(kn.HERMITE_DERIVATIVES, 2 * kn.HERMITE_DERIVATIVES)
 
 # --------------------------------------------------------------------------------------------
 # solving
@@ -361,10 +361,10 @@ def _by_shooting(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[fl
 
 
 def _predict_label(previous: list[tuple[float, Perversion]], p: float) -> float:
-    """Extrapolate (polynomially in the parameter, up to 4 members) the labels of the previous
+    """Extrapolate (polynomially in the parameter, up to 6 members) the labels of the previous
     orbits, each in its own chart (labels are invariant only under a member's own linear flow, so
     an old start point must not be located in the new chart), unwrapped around the most recent."""
-    pts = previous[-4:]
+    pts = previous[-6:]
     labels = [pv._label for _, pv in pts]
     labels = [labels[-1] + math.remainder(lab - labels[-1], 2 * math.pi) for lab in labels]
     return _extrapolate([q for q, _ in pts], labels, p)

@@ -34,7 +34,6 @@ from numpy.typing import NDArray
 from . import _kernels as kn
 from ._validate import ConvergenceError
 from .helices import Helix
-from .kirchhoff import jacobian
 from .rod import Rod
 
 __all__ = ["START_DISTANCE", "Subspaces", "fixed_point_subspaces", "level_set_deviation",
@@ -78,27 +77,16 @@ def fixed_point_subspaces(rod: Rod, helix: Helix) -> Subspaces:
     of the kappa3 axis, second with positive F2 component) so that it varies smoothly with T.
     """
     Xs = helix.state
-    J = jacobian(Xs, rod)
+    J = kn.fixed_point_jacobian(Xs, _params(rod))
     thr = 0.5 * helix.rates[0]
-    _, Z, nu = sla.schur(J, output="real", sort=lambda re, im: re > thr)
-    if nu != 2:
-        raise ConvergenceError(f"expected 2 unstable eigenvalues at X+, found {nu} (eigenvalues {np.linalg.eigvals(J)})")
-    Q = Z[:, :2]
-    u1 = Q @ Q[5]
-    u1 /= np.linalg.norm(u1)
-    u2 = Q @ Q[1]
-    u2 -= (u2 @ u1) * u1
-    u2 /= np.linalg.norm(u2)
-    Qu = np.column_stack([u1, u2])
-    k, tau, K, G = helix.curvature, helix.torsion, rod.K, rod.Gamma
-    g = K / k - 1.0 + G
-    dg = -K / (k * k)
-    c1 = np.array([tau * (g + k * dg), 0.0, dg * tau * tau, 1.0, 0.0, 0.0])
-    c2 = np.array([g * k, 0.0, 2.0 * g * tau, 0.0, 0.0, 1.0])
-    c1 /= np.linalg.norm(c1)
-    c2 -= (c2 @ c1) * c1
-    Qc = np.column_stack([c1, c2 / np.linalg.norm(c2)])
-    return Subspaces(Xs=Xs, J=J, Qu=Qu, Au=Qu.T @ J @ Qu, Qc=Qc)
+    # LAPACK's dgees directly (scipy.linalg.schur with sort= without its checks and workspace query)
+    _, nu, _, _, Z, _, info = sla.lapack.dgees(lambda re, im: re > thr, J, sort_t=1, lwork=64)
+    if info != 0 or nu != 2:
+        raise ConvergenceError(f"expected 2 unstable eigenvalues at X+, found {nu} (Schur info {info}, "
+                               f"eigenvalues {np.linalg.eigvals(J)})")
+    Qu, Au, Qc = kn.fixed_point_bases(np.ascontiguousarray(Z[:, :2]), J, helix.curvature, helix.torsion,
+                                      rod.K, rod.Gamma)
+    return Subspaces(Xs=Xs, J=J, Qu=Qu, Au=Au, Qc=Qc)
 
 
 def level_set_deviation(rod: Rod, Xs: NDArray, Y: NDArray) -> NDArray:
@@ -166,11 +154,18 @@ class Chart:
 
 def make_chart(sub: Subspaces) -> Chart:
     """The chart of W^u(X+) for the subspaces ``sub`` (see :class:`Chart`)."""
-    (a, b), (c, d) = sub.Au
-    # Au^T M + M Au = 2 I for symmetric M = [[m1, m2], [m2, m3]]
-    m1, m2, m3 = np.linalg.solve(np.array([[a, c, 0.0], [b, a + d, c], [0.0, b, d]]), [1.0, 0.0, 1.0])
-    L = np.linalg.cholesky(np.array([[m1, m2], [m2, m3]]))
-    return Chart(sub.Qu, sub.Au, L.T.copy(), np.linalg.inv(L.T))
+    (a, b), (c, d) = sub.Au.tolist()
+    # Au^T M + M Au = 2 I for symmetric M = [[m1, m2], [m2, m3]]: a 3 x 3 system whose determinant
+    # tr(Au) det(Au) is positive (Au anti-stable), by Cramer's rule; then M = L L^T (Cholesky)
+    det = (a + d) * (a * d - b * c)
+    m1 = ((a + d) * d - b * c + c * c) / det
+    m2 = -(a * c + b * d) / det
+    m3 = (a * (a + d) - b * c + b * b) / det
+    l11 = math.sqrt(m1)
+    l21 = m2 / l11
+    l22 = math.sqrt(m3 - l21 * l21)
+    return Chart(sub.Qu, sub.Au, np.array([[l11, l21], [0.0, l22]]),
+                 np.array([[1.0 / l11, -l21 / (l11 * l22)], [0.0, 1.0 / l22]]))
 
 
 def amplification(helix: Helix) -> float:
