@@ -238,3 +238,13 @@ def test_works_without_numba(perversion_ref):
             "print(repr(float(p.symmetry_point[3])))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, check=True)
     assert float(out.stdout) == pytest.approx(perversion_ref["symmetry_point"]["kappa1"], abs=1e-8)
+
+
+def test_self_intersection_reported_beyond_the_numerics_threshold():
+    # NUMERICS.md: the centerline passes through itself once kappa > 0.954967 (T < 0.187932),
+    # in the mirror plane z = 0 through x(0)
+    rod = Rod()
+    assert solve_perversion(rod, kappa=0.953).self_intersection is None
+    si = solve_perversion(rod, kappa=0.957).self_intersection
+    assert si is not None and si.s1 == pytest.approx(-si.s2, rel=1e-6)
+    assert abs(si.point[2]) < 1e-6

@@ -63,7 +63,6 @@ Classification (on the whole orbit, both halves):
 
 from __future__ import annotations
 
-import functools
 import math
 import warnings
 from dataclasses import asdict, dataclass
@@ -289,20 +288,6 @@ class Connection(RodOrbit):
         w = (hh[:, None] * wg[None, :]).ravel()
         half = w @ self._dense(pts)[:, 5] + (self._sub.Qu @ np.linalg.solve(self._sub.Au, self._xi))[5]
         self.twist_excess = float(half + (-half if self.kind == "heteroclinic" else half))
-
-    @functools.cached_property
-    def self_intersection(self):
-        """Where the centerline passes through itself (a :class:`tendril.rod_contact.SelfIntersection`)
-        within the core plus two helix turns each side, or None."""
-        from .rod_contact import first_self_intersection
-
-        S = self.s_core + 2.0 * 2.0 * math.pi / self.helix.wavenumber
-        return first_self_intersection(self, (-S, S))
-
-    @property
-    def self_intersecting(self) -> bool:
-        """Whether the centerline passes through itself (see :attr:`self_intersection`)."""
-        return self.self_intersection is not None
 
     def to_dict(self, *, contact: bool = False) -> dict:
         """Summary as JSON-ready values (with ``contact``, also the self-intersection)."""

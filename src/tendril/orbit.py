@@ -6,7 +6,10 @@ that both can be evaluated, compared and drawn alike.
 
 from __future__ import annotations
 
+import functools
+import math
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,6 +47,21 @@ class RodOrbit(ABC):
         from .frame import rod_shape
 
         return rod_shape(self, s).x
+
+    @functools.cached_property
+    def self_intersection(self) -> Any:
+        """Where the centerline passes through itself, a :class:`tendril.rod_contact.SelfIntersection`
+        (arclengths s1, s2 and the point), searched over the computed core (``s_core``, if the orbit
+        has one) plus two helix turns each side; None if it does not.  Computed on first access."""
+        from .rod_contact import first_self_intersection
+
+        S = getattr(self, "s_core", 0.0) + 2.0 * 2.0 * math.pi / self.helix.wavenumber
+        return first_self_intersection(self, (-S, S))
+
+    @property
+    def self_intersecting(self) -> bool:
+        """Whether the centerline passes through itself (see :attr:`self_intersection`)."""
+        return self.self_intersection is not None
 
     def frame(self, s: ArrayLike) -> NDArray:
         """Directors at ``s``: shape (n, 3, 3), row i is d_i in the fixed basis (e1, e2, e3)."""

@@ -69,7 +69,14 @@ def summary_rows(pv: Perversion) -> dict:
         "first-integral drift": d.first_integral_drift, "end distance": d.end_distance,
         "connection residual": d.connection_residual,
         "error estimate": d.error_estimate if math.isfinite(d.error_estimate) else "n/a (shooting)",
+        "self-intersection": _where(pv.self_intersection),
     }
+
+
+def _where(si) -> str:
+    if si is None:
+        return "none (the centerline does not pass through itself)"
+    return f"at s = {si.s1:.6g} and s = {si.s2:.6g}, point {np.array2string(si.point, precision=4)}"
 
 
 def write_files(pv: Perversion, out: Path, half_length: float, ds: float) -> list[str]:
