@@ -347,18 +347,9 @@ def _normalize(v):
 
 
 @jit
-def fixed_point_bases(Q, J, k, tau, K, G):
-    """(Qu, Au, Qc) of :class:`tendril.shooting.Subspaces` from the leading Schur vectors ``Q`` (6, 2)
-    of J = g'(X+) (any orthonormal basis of E^u): Qu oriented by the coordinate axes (first
-    vector along the projection of the kappa3 axis, second with positive F2 component),
-    Au = Qu^T J Qu, and Qc the orthonormalised tangent of the helix family (35)-(36) at curvature
-    ``k``, torsion ``tau`` (K, G = Gamma)."""
-    Qu = np.empty((6, 2))
-    u1 = np.empty(6)
-    u2 = np.empty(6)
-    for i in range(6):
-        u1[i] = Q[i, 0] * Q[5, 0] + Q[i, 1] * Q[5, 1]
-        u2[i] = Q[i, 0] * Q[1, 0] + Q[i, 1] * Q[1, 1]
+def _orthonormal_pair(u1, u2):
+    """Gram-Schmidt on two 6-vectors, in place: u1 normalised, u2 made orthogonal to it and
+    normalised; returns them as the columns of a (6, 2) array."""
     _normalize(u1)
     d = 0.0
     for i in range(6):
@@ -366,9 +357,26 @@ def fixed_point_bases(Q, J, k, tau, K, G):
     for i in range(6):
         u2[i] -= d * u1[i]
     _normalize(u2)
+    out = np.empty((6, 2))
     for i in range(6):
-        Qu[i, 0] = u1[i]
-        Qu[i, 1] = u2[i]
+        out[i, 0] = u1[i]
+        out[i, 1] = u2[i]
+    return out
+
+
+@jit
+def fixed_point_bases(Q, J, k, tau, K, G):
+    """(Qu, Au, Qc) of :class:`tendril.shooting.Subspaces` from the leading Schur vectors ``Q`` (6, 2)
+    of J = g'(X+) (any orthonormal basis of E^u): Qu oriented by the coordinate axes (first
+    vector along the projection of the kappa3 axis, second with positive F2 component),
+    Au = Qu^T J Qu, and Qc the orthonormalised tangent of the helix family (35)-(36) at curvature
+    ``k``, torsion ``tau`` (K, G = Gamma)."""
+    u1 = np.empty(6)
+    u2 = np.empty(6)
+    for i in range(6):
+        u1[i] = Q[i, 0] * Q[5, 0] + Q[i, 1] * Q[5, 1]
+        u2[i] = Q[i, 0] * Q[1, 0] + Q[i, 1] * Q[1, 1]
+    Qu = _orthonormal_pair(u1, u2)
     Au = np.zeros((2, 2))
     for a in range(2):
         for b in range(2):
@@ -385,18 +393,7 @@ def fixed_point_bases(Q, J, k, tau, K, G):
     c2 = np.zeros(6)
     c1[0], c1[2], c1[3] = tau * (g + k * dg), dg * tau * tau, 1.0
     c2[0], c2[2], c2[5] = g * k, 2.0 * g * tau, 1.0
-    _normalize(c1)
-    d = 0.0
-    for i in range(6):
-        d += c2[i] * c1[i]
-    for i in range(6):
-        c2[i] -= d * c1[i]
-    _normalize(c2)
-    Qc = np.empty((6, 2))
-    for i in range(6):
-        Qc[i, 0] = c1[i]
-        Qc[i, 1] = c2[i]
-    return Qu, Au, Qc
+    return Qu, Au, _orthonormal_pair(c1, c2)
 
 
 @jit
