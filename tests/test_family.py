@@ -134,3 +134,27 @@ def test_cli_family(tmp_path, capsys):
     assert len(json.loads(out.read_text())["table"]["width"]) == 4
     assert main(["family", "--n", "4", "--out", str(tmp_path / "x.txt")]) == 2
     assert ".csv or .json" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("parameter,values", [("Gamma", [0.6, 0.7, 0.8, 0.9, 1.0]), ("Lambda", [0.5, 1.0, 1.5, 2.0])])
+def test_continuation_in_a_rod_parameter_matches_solutions_from_scratch(parameter, values):
+    # second method: each member again from scratch by collocation on the rod with that value
+    fam = perversion_family(Rod(), parameter=parameter, values=values, tension=0.5)
+    assert fam.parameter == parameter and fam.table[parameter].tolist() == values
+    for i, v in enumerate(values):
+        ref = solve_perversion(Rod(**{parameter: v}), 0.5, method="collocation")
+        assert fam.table["kappa1_0"][i] == pytest.approx(ref.symmetry_point[3], abs=1e-9)
+        assert fam.table["width"][i] == pytest.approx(ref.width, rel=1e-8)
+        assert fam[i].rod == Rod(**{parameter: v})
+
+
+@pytest.mark.parametrize("kwargs,name", [
+    ({"parameter": "Gamma", "values": [0.6, 1.4], "tension": 0.5}, "Gamma"),
+    ({"parameter": "Gamma", "values": [0.6, 0.8]}, "tension"),
+    ({"parameter": "Gamma", "values": [0.6, 0.8], "tension": 1.3}, "tension"),
+    ({"parameter": "Lambda", "values": [0.5, -1.0], "tension": 0.5}, "Lambda"),
+    ({"values": [0.5], "tension": 0.5}, "values"),
+])
+def test_rod_parameter_family_bad_input(kwargs, name):
+    with pytest.raises(ParameterError, match=name):
+        perversion_family(Rod(), **kwargs)

@@ -15,7 +15,7 @@ import json
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,7 +29,7 @@ from .rod import Rod
 
 __all__ = ["Family", "perversion_family", "continue_family", "PARAMETERS", "TABLE_COLUMNS"]
 
-PARAMETERS = ("tension",)
+PARAMETERS = ("tension", "Gamma", "Lambda")
 
 #: Neighbours a member is predicted from (:func:`tendril.perversion.continue_perversion` uses up to
 #: six for the shooting labels: along the default family that leaves most first shots within 1e-8).
@@ -45,7 +45,7 @@ class Family:
     """Perversions along a continued ``parameter`` with ``values``.
 
     ``table``: dict of NumPy arrays, one entry per :data:`TABLE_COLUMNS` (``method`` is an array of
-    strings).  ``family[i]`` / ``family.members`` give the :class:`Perversion` objects; unless the
+    strings), led by a column of the parameter's values when it is not the tension.  ``family[i]`` / ``family.members`` give the :class:`Perversion` objects; unless the
     family was computed with ``dense=True`` they are rebuilt on demand from the stored half-orbit
     nodes (a few hundred floats per member).
     """
@@ -54,6 +54,8 @@ class Family:
         self.parameter = parameter
         self.values = np.asarray(values, dtype=float)
         self.table = _table(members)
+        if parameter != "tension":
+            self.table = {parameter: self.values.copy(), **self.table}
         self.dense = dense
         self._dense = list(members) if dense else None
         self._compact = None if dense else [_Compact(pv) for pv in members]
@@ -78,9 +80,10 @@ class Family:
     def to_csv_text(self) -> str:
         buf = io.StringIO()
         w = csv.writer(buf)
-        w.writerow(TABLE_COLUMNS)
+        cols = list(self.table)
+        w.writerow(cols)
         for i in range(len(self)):
-            w.writerow([self.table[c][i] if c == "method" else repr(float(self.table[c][i])) for c in TABLE_COLUMNS])
+            w.writerow([self.table[c][i] if c == "method" else repr(float(self.table[c][i])) for c in cols])
         return buf.getvalue()
 
     def save(self, path: str | os.PathLike) -> str:
@@ -114,18 +117,28 @@ class _Compact:
 
 
 def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: int | None = None,
-                      parameter: str = "tension", method: str = "auto", tol: float = 1e-10,
+                      parameter: str = "tension", values: Sequence[float] | None = None,
+                      tension: float | None = None, method: str = "auto", tol: float = 1e-10,
                       dense: bool = False, progress: Callable[[int, int], None] | None = None) -> Family:
     """The perversions of ``rod`` at the given ``tensions``, or at ``n`` (default 200) tensions whose
     asymptotic curvatures are evenly spaced from 0.02 K to 0.98 K.
 
-    ``parameter`` names the continued parameter ("tension"); ``method``/``tol`` as in
-    :func:`tendril.solve_perversion`; ``dense`` keeps every member in memory (otherwise members are
-    rebuilt on demand from their nodes); ``progress(done, total)`` is called after each member.
+    ``parameter`` names the continued parameter: "tension" (the default, as above), or "Gamma" /
+    "Lambda", continued through the given ``values`` at the fixed ``tension`` (the other rod
+    parameters from ``rod``; for "Gamma" every value must keep tension < K^2/Gamma and Gamma < 4/3).
+    ``method``/``tol`` as in :func:`tendril.solve_perversion`; ``dense`` keeps every member in memory
+    (otherwise members are rebuilt on demand from their nodes); ``progress(done, total)`` is called
+    after each member.
     """
     check_choice("parameter", parameter, PARAMETERS)
     check_choice("method", method, METHODS)
     rod.require_perversion_regime("a perversion family")
+    if parameter != "tension":
+        return _family_in_rod_parameter(rod, parameter, values, tension, tensions, n, method, tol, dense,
+                                        progress)
+    if values is not None or tension is not None:
+        raise ParameterError("values= and tension= go with parameter='Gamma' or 'Lambda'; "
+                             "for the tension family give tensions= or n=")
     if tensions is not None and n is not None:
         raise ParameterError("give either tensions or n, not both")
     if tensions is None:
@@ -141,6 +154,29 @@ def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: i
     members = continue_family(values, lambda T: (rod, asymptotic_helix(rod, T)), method=method, tol=tol,
                               progress=progress)
     return Family(parameter, values, members, dense=dense)
+
+
+def _family_in_rod_parameter(rod: Rod, parameter: str, values: Sequence[float] | None, tension: float | None,
+                             tensions: Sequence[float] | None, n: int | None, method: str, tol: float,
+                             dense: bool, progress: Callable[[int, int], None] | None) -> Family:
+    """Continuation in Gamma or Lambda at fixed tension (see :func:`perversion_family`)."""
+    if tensions is not None or n is not None:
+        raise ParameterError(f"parameter = {parameter!r} takes values= and tension=, not tensions= or n=")
+    if values is None or tension is None:
+        raise ParameterError(f"parameter = {parameter!r} needs values= (the {parameter} values) and tension=")
+    v = np.asarray(values, dtype=float).ravel()
+    if v.size < 1:
+        raise ParameterError("values is empty; give at least one value of the continued parameter")
+    rods = {float(x): replace(rod, **{parameter: float(x)}) for x in v}  # validates each value
+    for r in rods.values():
+        r.require_perversion_regime("a perversion family")
+
+    def member_of(x: float) -> tuple[Rod, Helix]:
+        r = rods[x] if x in rods else replace(rod, **{parameter: x})
+        return r, asymptotic_helix(r, tension)
+
+    members = continue_family(v, member_of, method=method, tol=tol, progress=progress)
+    return Family(parameter, v, members, dense=dense)
 
 
 def continue_family(values: NDArray, member_of: Callable[[float], tuple[Rod, Helix]], *, method: str = "auto",

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from .._validate import ParameterError
-from ..family import perversion_family
+from ..family import PARAMETERS, perversion_family
 from ..perversion import METHODS
 from .common import add_rod_options, emit, rod_from_args
 
@@ -21,6 +21,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--n", type=int, help="number of members (default 200)")
     g.add_argument("--tensions", help="comma-separated tensions instead of --n")
+    g.add_argument("--values", help="with --parameter Gamma or Lambda: comma-separated values to continue through")
+    p.add_argument("--parameter", choices=PARAMETERS, default="tension",
+                   help="continued parameter (default tension; Gamma or Lambda at fixed --tension)")
+    p.add_argument("--tension", type=float, help="the fixed tension of a Gamma or Lambda family")
     p.add_argument("--out", metavar="FILE", help="write the table to FILE (.csv or .json)")
     p.add_argument("--method", choices=METHODS, default="auto", help="solver (default auto)")
     p.add_argument("--tol", type=float, default=1e-10, help="target accuracy of each orbit (default 1e-10)")
@@ -31,17 +35,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
-    tensions = None
-    if args.tensions is not None:
-        try:
-            tensions = [float(x) for x in args.tensions.split(",") if x.strip()]
-        except ValueError:
-            raise ParameterError(f"--tensions = {args.tensions!r} is not a comma-separated list of numbers") from None
+    tensions, values = _numbers("--tensions", args.tensions), _numbers("--values", args.values)
     if args.out is not None and not args.out.lower().endswith((".csv", ".json")):
         raise ParameterError(f"--out = {args.out!r} must end in .csv or .json")
     progress = None if args.quiet else _progress
     t0 = time.perf_counter()
-    fam = perversion_family(rod, tensions, n=args.n, method=args.method, tol=args.tol, progress=progress)
+    fam = perversion_family(rod, tensions, n=args.n, parameter=args.parameter, values=values, tension=args.tension,
+                            method=args.method, tol=args.tol, progress=progress)
     elapsed = time.perf_counter() - t0
     if progress is not None:
         sys.stderr.write("\n")
@@ -59,6 +59,15 @@ def run(args: argparse.Namespace) -> int:
         rows["file"] = f"{args.out} ({fam.save(args.out)})"
     emit(args, f"Perversion family (K={rod.K:g}, Lambda={rod.Lambda:g}, Gamma={rod.Gamma:g})", rows)
     return 0
+
+
+def _numbers(flag: str, text: str | None) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ParameterError(f"{flag} = {text!r} is not a comma-separated list of numbers") from None
 
 
 def _progress(done: int, total: int) -> None:
