@@ -188,7 +188,6 @@ def test_cli_export_helix(tmp_path, capsys):
 
 
 def test_cli_export_perversion(tmp_path):
-    pytest.importorskip("tendril.perversion", reason="tendril.perversion (solve_perversion) not available yet")
     out = tmp_path / "p.stl"
     assert main(["export", "--mu", "-0.1", "--diameter", "0.3", "--length", "40", "--out", str(out)]) == 0
     m = meshio.read(out)

@@ -63,8 +63,7 @@ def local_cubic(x: np.ndarray, y: np.ndarray, at: float) -> float:
 def result(quick_figures, number):
     _, res = quick_figures
     r = res[number]
-    if isinstance(r, FigureUnavailable):
-        pytest.skip(f"Fig. {number}: {r}")
+    assert not isinstance(r, FigureUnavailable), f"Fig. {number}: {r}"
     return r
 
 

@@ -182,8 +182,9 @@ def test_windows_and_bad_input():
 # --- the perversion (tendril.perversion, written by another helper) ---------------------------
 
 def _perversion(**kw):
-    mod = pytest.importorskip("tendril.perversion", reason="tendril.perversion (solve_perversion) not available yet")
-    return mod.solve_perversion(ROD, **kw)
+    from tendril.perversion import solve_perversion
+
+    return solve_perversion(ROD, **kw)
 
 
 @pytest.fixture(scope="module")

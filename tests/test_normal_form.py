@@ -96,7 +96,6 @@ def test_against_the_reference_perversion(perversion_ref):
 
 
 def test_centerline_through_the_base_class():
-    pytest.importorskip("tendril.frame")
     a = approximate_perversion(Rod(1.0, 1.0, 0.75), mu=-0.05)
     x = a.centerline(np.linspace(-20, 20, 401))
     assert x.shape == (401, 3) and np.all(np.isfinite(x))
@@ -184,7 +183,6 @@ def test_profile_convergence_against_collocation(rod):
 
 
 def test_profile_convergence_against_tendril_perversion():
-    pytest.importorskip("tendril.perversion", reason="tendril.perversion (brief A) not available yet")
     st = convergence_study(Rod(1.0, 1.0, 0.75), np.geomspace(0.04, 0.004, 5), profile=True)
     assert st.profile_note == "against the exact perversion"
     assert st.profile_twist_slope == pytest.approx(1.5, abs=0.08)

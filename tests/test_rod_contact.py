@@ -46,7 +46,8 @@ def test_helix_turn_contact_matches_80_81(kappa):
 
 
 def test_helix_against_lead_contact_module():
-    contact = pytest.importorskip("tendril.contact")
+    from tendril import contact
+
     for kappa in (0.88, 0.93, 0.97):
         tau = math.sqrt(kappa * (1 - kappa) / ROD.Gamma)
         assert max_diameter(HelixOrbit(ROD, kappa=kappa)).contact_diameter == pytest.approx(
@@ -94,8 +95,9 @@ def th_shape(orbit):
 # --- the perversion (tendril.perversion, written by another helper) ---------------------------
 
 def _perversion(kappa):
-    mod = pytest.importorskip("tendril.perversion", reason="tendril.perversion (solve_perversion) not available yet")
-    return mod.solve_perversion(ROD, kappa=kappa)
+    from tendril.perversion import solve_perversion
+
+    return solve_perversion(ROD, kappa=kappa)
 
 
 @pytest.mark.parametrize("kappa", [0.5, 0.8, 0.85])
