@@ -8,6 +8,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
@@ -248,3 +250,18 @@ def test_self_intersection_reported_beyond_the_numerics_threshold():
     si = solve_perversion(rod, kappa=0.957).self_intersection
     assert si is not None and si.s1 == pytest.approx(-si.s2, rel=1e-6)
     assert abs(si.point[2]) < 1e-6
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.floats(0.3, 1.3), st.floats(0.3, 3.0), st.floats(0.1, 0.9))
+def test_random_rods_both_methods_agree_and_certify(Gamma, Lambda, frac):
+    # property test over the valid parameters: shooting and collocation give the same certified orbit
+    rod = Rod(K=1.0, Lambda=Lambda, Gamma=Gamma)
+    a = solve_perversion(rod, kappa=frac, method="shooting")
+    b = solve_perversion(rod, kappa=frac, method="collocation")
+    s = np.linspace(-3 * a.width, 3 * a.width, 301)
+    assert np.abs(a.evaluate(s) - b.evaluate(s)).max() < 1e-8
+    for pv in (a, b):
+        assert pv.diagnostics.first_integral_drift <= 1e-10 and pv.diagnostics.end_distance <= 1e-8
+        X0 = pv.symmetry_point
+        assert abs(X0[0]) < 1e-9 and abs(X0[1]) < 1e-9 and abs(X0[5]) < 1e-9 and X0[2] > 0
