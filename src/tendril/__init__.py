@@ -9,6 +9,7 @@ libraries load only inside the functions that use them.
 from __future__ import annotations
 
 import importlib
+import types
 from typing import Any
 
 __version__ = "0.1.0"
@@ -64,7 +65,9 @@ _LAZY: dict[str, str] = {
     "max_diameter": "rod_contact",
 }
 
-__all__ = sorted([*(n for n in globals() if not n.startswith("_") and n not in ("annotations", "importlib", "Any")),
+__all__ = sorted([*(n for n, v in globals().items()
+                    if not n.startswith("_") and n not in ("annotations", "importlib", "types", "Any")
+                    and not isinstance(v, types.ModuleType)),
                   *_LAZY])
 
 
