@@ -1,9 +1,16 @@
 """Reference numbers computed independently (../shared/reference, copied to tests/reference)."""
 
 import json
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# CI runs the property tests on a fixed set of examples (reproducible); elsewhere they explore.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 _HERE = Path(__file__).resolve().parent
 _PLACES = (_HERE.parents[1] / "shared" / "reference", _HERE / "reference")

@@ -253,15 +253,21 @@ def test_self_intersection_reported_beyond_the_numerics_threshold():
 
 
 @settings(max_examples=12, deadline=None)
-@given(st.floats(0.3, 1.3), st.floats(0.3, 3.0), st.floats(0.1, 0.9))
+@given(st.floats(0.3, 1.33), st.floats(0.3, 3.0), st.floats(0.05, 0.95))
 def test_random_rods_both_methods_agree_and_certify(Gamma, Lambda, frac):
-    # property test over the valid parameters: shooting and collocation give the same certified orbit
+    # property test over the valid parameters, below T* where both methods apply: shooting and
+    # collocation give the same certified orbit (above T* shooting refuses by design; tested above)
+    from tendril.helices import kappa_of_tension
+
     rod = Rod(K=1.0, Lambda=Lambda, Gamma=Gamma)
-    a = solve_perversion(rod, kappa=frac, method="shooting")
-    b = solve_perversion(rod, kappa=frac, method="collocation")
+    k_star = kappa_of_tension(rod, T_star(rod))
+    kappa = k_star + frac * (0.95 - k_star)
+    a = solve_perversion(rod, kappa=kappa, method="shooting")
+    b = solve_perversion(rod, kappa=kappa, method="collocation")
     s = np.linspace(-3 * a.width, 3 * a.width, 301)
     assert np.abs(a.evaluate(s) - b.evaluate(s)).max() < 1e-8
     for pv in (a, b):
+        assert pv.helix.spectrum == "complex"
         assert pv.diagnostics.first_integral_drift <= 1e-10 and pv.diagnostics.end_distance <= 1e-8
         X0 = pv.symmetry_point
         assert abs(X0[0]) < 1e-9 and abs(X0[1]) < 1e-9 and abs(X0[5]) < 1e-9 and X0[2] > 0

@@ -352,12 +352,36 @@ def _by_shooting(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[fl
     if shot is None:
         try:
             shot, it = shoot_from_scratch(rod, sub, chart, helix.tension, rtol=rtol, tol=tol)
-        except ConvergenceError:
-            if anchored:
-                raise
-            return _from_anchor(rod, helix, "shooting", tol, t0)
+        except ConvergenceError as scratch_error:
+            found = _by_connection_scan(rod, helix, sub, chart, rtol, tol)
+            if found is not None:
+                shot, it = found
+            elif anchored:
+                raise scratch_error
+            else:
+                return _from_anchor(rod, helix, "shooting", tol, t0)
     return Perversion(rod, helix, sub, shot.s - shot.s[-1], shot.Y, method="shooting", iterations=it,
                       time_s=time.perf_counter() - t0, tol=tol, label=shot.label)
+
+
+def _by_connection_scan(rod: Rod, helix: Helix, sub: Subspaces, chart, rtol: float,
+                        tol: float) -> tuple | None:
+    """Last resort from scratch: the fine, jump-resolving scan of :func:`tendril.find_connections`
+    (crossing 1, F3 = +T), whose label is then refined by :func:`solve_label`; None if it finds none
+    (the window beside a jump of the crossing map can be very narrow near T* and as Gamma -> 4/3)."""
+    from .connections import find_connections
+
+    try:
+        found = find_connections(rod, helix.tension, "heteroclinic", 1, tol=tol)
+    except ConvergenceError:
+        return None
+    for c in found:
+        if c.crossing == 1 and c.f3_sign > 0:
+            try:
+                return solve_label(rod, sub, chart, c.label, rtol=rtol, tol=tol)
+            except ConvergenceError:
+                continue
+    return None
 
 
 def _predict_label(previous: list[tuple[float, Perversion]], p: float) -> float:

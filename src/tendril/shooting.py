@@ -339,6 +339,10 @@ def solve_label(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: f
     raise ConvergenceError(f"shooting failed after {len(history)} shots: {why}; last (label, F2) = {tail}")
 
 
+#: Label counts of the successive scans of :func:`shoot_from_scratch`.
+SCRATCH_SCANS = (12, 48, 192)
+
+
 def find_brackets(rod: Rod, sub: Subspaces, chart: Chart, tension: float, *, center: float = math.pi,
                   half_width: float = math.pi, n: int = 12, depth: int = 12, rtol: float = 1e-7,
                   crossing: int = 1) -> list[tuple[float, float, float, float]]:
@@ -374,14 +378,20 @@ def shoot_from_scratch(rod: Rod, sub: Subspaces, chart: Chart, tension: float, *
                        center: float = math.pi, half_width: float = math.pi) -> tuple[Shot, int]:
     """The perversion by shooting without a guess: :func:`find_brackets` (over the labels within
     ``half_width`` of ``center``), then :func:`solve_label` on each bracket until one converges
-    (roots are verified, not trusted).  Returns (final shot, number of shots)."""
-    brackets = find_brackets(rod, sub, chart, tension, center=center, half_width=half_width)
-    errors = []
-    for br in brackets:
-        try:
-            guess = br[0] - br[1] * (br[2] - br[0]) / (br[3] - br[1])
-            return solve_label(rod, sub, chart, guess, rtol=rtol, tol=tol, bracket=br)
-        except ConvergenceError as e:
-            errors.append(str(e))
-    raise ConvergenceError(f"no perversion found by shooting at T = {tension:.12g} ({len(brackets)} brackets: "
-                           f"{'; '.join(errors) or 'no sign change of F2 at a crossing with F3 > 0'})")
+    (roots are verified, not trusted).  When a scan finds no root (the window beside a jump of the
+    crossing map narrows, e.g. as Gamma -> 4/3), it is repeated with 4 and 16 times more labels.
+    Returns (final shot, number of shots)."""
+    errors: list[str] = []
+    for n in SCRATCH_SCANS:
+        brackets = find_brackets(rod, sub, chart, tension, center=center, half_width=half_width, n=n)
+        for br in brackets:
+            try:
+                guess = br[0] - br[1] * (br[2] - br[0]) / (br[3] - br[1])
+                return solve_label(rod, sub, chart, guess, rtol=rtol, tol=tol, bracket=br)
+            except ConvergenceError as e:
+                errors.append(str(e))
+        errors.append(f"{len(brackets)} brackets from {n} labels")
+    raise ConvergenceError(f"no perversion found by shooting at T = {tension:.12g} (scans of "
+                           f"{', '.join(map(str, SCRATCH_SCANS))} labels; no verified sign change of F2 at a "
+                           f"crossing with F3 > 0: {'; '.join(errors)}); try method='collocation' from a "
+                           "neighbouring member (perversion_family) or find_connections, which scans finer")
