@@ -101,3 +101,25 @@ def test_is_admissible_vectorised_and_errors():
         c.self_contact_limit(Rod(), -1.0)
     with pytest.raises(ParameterError, match="D"):
         c.is_admissible(0.1, 0.1, math.nan)
+
+
+@pytest.mark.parametrize("D", [1e-140, 1e-60, 1e-8, 1e-3])
+def test_thin_rods_touch_at_full_precision(D):
+    # second route: the asymptotic helix at the returned tension touches its next turn at distance D
+    rod = Rod()
+    lim = c.self_contact_limit(rod, D)
+    assert lim.active == "turn contact" and lim.kappa_max <= rod.K and lim.tension_min > 0
+    h = asymptotic_helix(rod, lim.tension_min)
+    assert h.torsion == pytest.approx(lim.tau, rel=1e-12)
+    assert c.turn_contact_distance(h.curvature, h.torsion) == pytest.approx(D, rel=1e-12)
+    # loose-coil limit: pitch 2 pi tau/lambda^2 -> D, so tau -> D K^2/(2 pi)
+    assert lim.tau == pytest.approx(D / (2 * math.pi), rel=1e-3 + D)
+
+
+def test_bad_inputs_of_the_contact_functions():
+    with pytest.raises(ParameterError, match="D = 1e-200"):
+        c.self_contact_limit(Rod(), 1e-200)
+    with pytest.raises(ParameterError, match="kappa = nan"):
+        c.is_admissible(math.nan, 0.1, 0.5)
+    with pytest.raises(ParameterError, match="xi = 1"):
+        c.contact_curve(1.0, 1.0)

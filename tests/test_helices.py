@@ -134,3 +134,39 @@ def test_gamma_above_four_thirds_rejected():
 def test_exactly_one_parametrisation():
     with pytest.raises(ParameterError, match="exactly one"):
         asymptotic_helix(Rod(), 0.5, kappa=0.3)
+
+
+@pytest.mark.parametrize("T", [1e-100, 1e-160, 1e-250, 1e-300])
+def test_tiny_tensions_keep_their_digits(T):
+    # (52) near kappa = K: (G K + (1-G) u)^3 u = G^2 T^2, u = K - kappa; in 40 digits
+    rod = Rod(K=1.0, Gamma=0.75)
+    G, Tm = mp.mpf(0.75), mp.mpf(T)
+    u = mp.findroot(lambda u: (G + (1 - G) * u) ** 3 * u - (G * Tm) ** 2, (G * Tm) ** 2 / G**3)
+    tau = mp.sqrt((1 - u) * u / G)
+    h = asymptotic_helix(rod, T)
+    assert h.torsion == pytest.approx(float(tau), rel=1e-12, abs=0)
+    if float(u) > 1e-300:
+        assert h.curvature_deficit == pytest.approx(float(u), rel=1e-12, abs=0)
+    assert h.rates[0] > 0 and h.spectrum == "complex"
+
+
+@pytest.mark.parametrize("mu", [-1e-4, -1e-8, -1e-12, -1e-15])
+def test_mu_input_near_the_critical_tension(mu):
+    # kappa from (52) in 40 digits with T = (K/sqrt(G) + mu)^2 formed exactly
+    rod = Rod(K=1.0, Gamma=0.75)
+    K, G = mp.mpf(1), mp.mpf(0.75)
+    T = (K / mp.sqrt(G) + mp.mpf(mu)) ** 2
+    k = mp.findroot(lambda k: (K - k * (1 - G)) ** 3 * (K - k) - G**2 * T**2, (K**2 - G * T) / (K * (4 - 3 * G)) * K**2)
+    h = asymptotic_helix(rod, mu=mu)
+    assert h.curvature == pytest.approx(float(k), rel=1e-10, abs=0)
+    assert h.mu == pytest.approx(mu, rel=1e-12, abs=0)
+
+
+@pytest.mark.parametrize("kappa", [1e-4, 1e-8, 1e-12, 1e-300])
+def test_mu_output_for_small_kappa(kappa):
+    rod = Rod(K=1.0, Gamma=0.75)
+    with mp.workdps(700):  # mu cancels to ~kappa: enough digits for kappa = 1e-300
+        K, G, k = mp.mpf(1), mp.mpf(0.75), mp.mpf(kappa)
+        T = (K - k * (1 - G)) ** mp.mpf(1.5) * mp.sqrt(K - k) / G
+        mu = float(mp.sqrt(T) - K / mp.sqrt(G))
+    assert asymptotic_helix(rod, kappa=kappa).mu == pytest.approx(mu, rel=1e-12, abs=0)

@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from ._validate import check_real
-from .helices import tension_of_kappa
+from ._validate import ParameterError, check_real
+from .helices import _newton_bracketed, tension_of_kappa
 from .rod import Rod
 
 __all__ = ["XI_C", "contact_curve", "turn_contact_distance", "is_admissible", "OptimalHelix",
@@ -31,22 +31,47 @@ _RATIO_MAX = -math.sin(XI_C) / XI_C  # largest tau^2/kappa^2 with a distance min
 
 
 def contact_curve(D: float, xi: ArrayLike) -> tuple[NDArray, NDArray]:
-    """(kappa, tau >= 0) of helices with touching turns, eqs. (82)-(83), for xi' in (xi'_c, 2 pi)."""
-    D = check_real("D", D, lo=0.0)
+    """(kappa, tau >= 0) of helices with touching turns, eqs. (82)-(83).
+
+    The valid branch is xi' in (xi'_c, 2 pi) (ERRATA 16); (pi, xi'_c) is the branch of distance
+    maxima.  Written in eps = 2 pi - xi' (sin xi' = -sin eps, 1 - cos xi' = 2 sin^2(eps/2)) so that
+    nothing cancels as xi' -> 2 pi, the loose coils of very thin rods.
+    """
     x = np.asarray(xi, dtype=float)
-    s, c = np.sin(x), np.cos(x)
-    den = D * (x - s)
-    kappa = np.sqrt(x * x * (2 * (1 - c) - x * s)) / den
-    tau = np.sqrt(np.maximum(x * s * (2 * (c - 1) + x * s), 0.0)) / den
-    return kappa, tau
+    if not np.all(np.isfinite(x)) or np.any(x <= math.pi) or np.any(x > 2 * math.pi):
+        bad = x[~(np.isfinite(x) & (x > math.pi) & (x <= 2 * math.pi))].ravel()[0]
+        raise ParameterError(f"xi = {bad:.12g} is out of range; valid range: (pi, 2 pi] "
+                             f"(the valid branch is (xi_c, 2 pi), xi_c = {XI_C:.10g})")
+    return _curve(2 * math.pi - x, D)
+
+
+def _curve(eps: ArrayLike, D: float = 1.0) -> tuple[NDArray, NDArray]:
+    """(82)-(83) at xi' = 2 pi - eps, eps in [0, pi)."""
+    D = check_real("D", D, lo=0.0)
+    e = np.asarray(eps, dtype=float)
+    x = 2 * math.pi - e
+    se = np.sin(e)
+    core = 4 * np.sin(0.5 * e) ** 2 + x * se  # 2(1 - cos xi') - xi' sin xi' >= 0
+    den = D * (x + se)  # D (xi' - sin xi')
+    sc = np.sqrt(core)
+    return x * sc / den, np.sqrt(x * se) * sc / den  # two roots: x se core would underflow
 
 
 def _next_turn_minimum(kappa: float, tau: float) -> float | None:
-    """xi' in (xi'_c, 2 pi) where the distance to the next turn is minimal, root of (81)."""
-    if kappa == 0.0 or tau * tau >= _RATIO_MAX * kappa * kappa:
-        return None  # the distance grows monotonically: no contact with the next turn
-    k2, t2 = kappa * kappa, tau * tau
-    return brentq(lambda x: k2 * math.sin(x) + t2 * x, XI_C, 2 * math.pi, xtol=1e-15, rtol=1e-15)
+    """eps = 2 pi - xi' with xi' in (xi'_c, 2 pi) where the distance to the next turn is minimal:
+    the root of (81), kappa^2 sin xi' + tau^2 xi' = 0, i.e. sin eps = (tau/kappa)^2 (2 pi - eps);
+    None when there is no minimum (the distance then grows monotonically)."""
+    if kappa == 0.0:
+        return None
+    r = (tau / kappa) ** 2
+    if r >= _RATIO_MAX:
+        return None
+    if r == 0.0:
+        return 0.0
+    # safeguarded Newton from eps ~ 2 pi r/(1 + r) (sin eps ~ eps): full relative precision even
+    # for the tiny eps of loose coils of thin rods
+    return _newton_bracketed(lambda e: (math.sin(e) - r * (2 * math.pi - e), math.cos(e) + r),
+                             0.0, 2 * math.pi - XI_C, 2 * math.pi * r / (1 + r))
 
 
 def turn_contact_distance(kappa: float, tau: float) -> float:
@@ -54,11 +79,12 @@ def turn_contact_distance(kappa: float, tau: float) -> float:
     sqrt(2 kappa^2 (1 - cos xi') + tau^2 xi'^2)/lambda^2; infinity when there is no minimum."""
     kappa = check_real("kappa", kappa, lo=0.0, lo_closed=True)
     tau = abs(check_real("tau", tau))
-    x = _next_turn_minimum(kappa, tau)
-    if x is None:
+    e = _next_turn_minimum(kappa, tau)
+    if e is None:
         return math.inf
+    x = 2 * math.pi - e
     lam2 = kappa * kappa + tau * tau
-    return math.sqrt(2 * kappa * kappa * (1 - math.cos(x)) + tau * tau * x * x) / lam2
+    return kappa * math.sqrt(4 * math.sin(0.5 * e) ** 2 + (tau / kappa) ** 2 * x * x) / lam2
 
 
 def is_admissible(kappa: ArrayLike, tau: ArrayLike, D: float) -> NDArray | bool:
@@ -66,6 +92,11 @@ def is_admissible(kappa: ArrayLike, tau: ArrayLike, D: float) -> NDArray | bool:
     turn is at least D away (80)-(81).  Vectorised over kappa and tau."""
     D = check_real("D", D, lo=0.0)
     k, t = np.broadcast_arrays(np.asarray(kappa, float), np.asarray(tau, float))
+    for name, arr in (("kappa", k), ("tau", t)):
+        if not np.all(np.isfinite(arr)) or (name == "kappa" and np.any(arr < 0)):
+            bad = arr[~np.isfinite(arr) | ((arr < 0) if name == "kappa" else False)].ravel()[0]
+            raise ParameterError(f"{name} = {bad} is out of range; valid range: "
+                                 f"{'>= 0' if name == 'kappa' else 'any finite number'}")
     out = np.array([kk * D <= 2.0 and turn_contact_distance(kk, tt) >= D for kk, tt in zip(k.ravel(), t.ravel(), strict=True)])
     out = out.reshape(k.shape)
     return bool(out) if out.ndim == 0 else out
@@ -90,6 +121,11 @@ class OptimalHelix:
 def _corner_xi() -> float:
     return brentq(lambda x: float(contact_curve(1.0, x)[0]) - 2.0, XI_C + 1e-12, 2 * math.pi - 1e-12,
                   xtol=1e-15, rtol=1e-15)
+
+
+#: Smallest diameter (in units 1/K) whose turn-contact limit is resolved in double precision:
+#: the contact point then sits eps ~ (D K)^2/(2 pi) below xi' = 2 pi, and eps >= 1e-300.
+D_MIN = 1e-145
 
 
 def optimal_helix(D: float = 1.0) -> OptimalHelix:
@@ -134,16 +170,25 @@ def self_contact_limit(rod: Rod, D: float) -> ContactLimit:
     D = check_real("D", D, lo=0.0)
     K, G = rod.K, rod.Gamma
     D0 = critical_diameter(rod)
+    if D * K < D_MIN:
+        raise ParameterError(f"D = {D:.6g} is out of range for self_contact_limit; valid range: D >= "
+                             f"{D_MIN:g}/K (thinner rods touch at kappa = K to double precision)")
     if D >= D0:
         k = 2.0 / D
         active = "kappa <= 2/D"
-    else:
-        def g(x: float) -> float:
-            a, b = (float(v) for v in contact_curve(1.0, x))
+    else:  # turn contact
+        def g(log_eps: float) -> float:
+            a, b = (float(v) for v in _curve(math.exp(log_eps)))
             return (a * a + G * b * b) / (K * a) - D
 
-        x = brentq(g, _corner_xi(), 2 * math.pi - 1e-9, xtol=1e-15, rtol=1e-15)
-        k = float(contact_curve(D, x)[0])
-        active = "turn contact"
+        lo, hi = math.log(1e-300), math.log(2 * math.pi - _corner_xi())
+        eps = math.exp(brentq(g, lo, hi, xtol=1e-14, rtol=1e-15))
+        tau = float(_curve(eps, D)[1])
+        # kappa on the ellipse (50) from tau, u = K - kappa = 2 G tau^2/(K + sqrt(K^2 - 4 G tau^2)),
+        # then T from (52): no cancellation as kappa -> K
+        u = 2 * G * tau * tau / (K + math.sqrt(K * K - 4 * G * tau * tau))
+        k = K - u
+        T = (K - (1 - G) * k) ** 1.5 * tau * math.sqrt(G / k) / G
+        return ContactLimit(D=D, kappa_max=k, tau=tau, tension_min=T, active="turn contact")
     tau = math.sqrt(k * (K - k) / G)
     return ContactLimit(D=D, kappa_max=k, tau=tau, tension_min=tension_of_kappa(rod, k), active=active)

@@ -35,34 +35,41 @@ def helix_state(rod: Rod, kappa: float, tau: float) -> NDArray:
     return np.array([g * kappa * tau, 0.0, g * tau * tau, kappa, 0.0, tau])
 
 
-def _solve52(rod: Rod, T: float) -> tuple[float, float]:
-    """Root (kappa, u = K - kappa) of (52): [K - kappa(1-Gamma)]^3 (K - kappa) = Gamma^2 T^2.
+def _solve52(rod: Rod, T: float, deficit: float) -> tuple[float, float, float]:
+    """Root of (52), [K - kappa(1-Gamma)]^3 (K - kappa) = Gamma^2 T^2, as (kappa, u = K - kappa,
+    v = sqrt(u)); ``deficit`` is K^2 - Gamma T, formed accurately by the caller.
 
-    The polynomial is written about whichever end the root is near, with its constant term
-    formed without cancellation, then solved by safeguarded Newton.
+    Near kappa = 0 the polynomial is written as (K^2 - G T)(K^2 + G T) + kappa q(kappa); near
+    kappa = K as the square root of (52), (G K + (1-G) v^2)^{3/2} v = G T, so that no square of T
+    is formed (it would underflow below T ~ 1e-154).  Both are solved by safeguarded Newton.
     """
     K, G = rod.K, rod.Gamma
     a = 1.0 - G
-    T2G2 = (G * T) ** 2
     if G * T >= 0.5 * K * K:
-        # near kappa = 0: p(k) = (K^2 - G T)(K^2 + G T) + k q(k), K^2 - G T without rounding loss
-        c0 = _diff_of_products(K, K, G, T) * (K * K + G * T)
+        c0 = deficit * (K * K + G * T)
 
         def p(k: float) -> tuple[float, float]:
-            q = -K**3 * (1 + 3 * a) + k * (3 * K * K * a * (1 + a) + k * (-K * a * a * (3 + a) + k * a**3))
+            q = _q52(K, a, k)
             dq = 3 * K * K * a * (1 + a) + k * (-2 * K * a * a * (3 + a) + 3 * k * a**3)
             return c0 + k * q, q + k * dq
 
         k = _newton_bracketed(p, 0.0, K, c0 / (K**3 * (4 - 3 * G)))
-        return k, K - k
+        return k, K - k, math.sqrt(K - k)
+    GT = G * T
 
-    # near kappa = K: with u = K - kappa, p(u) = (G K + a u)^3 u - G^2 T^2
-    def p(u: float) -> tuple[float, float]:
-        w = G * K + a * u
-        return w**3 * u - T2G2, w**3 + 3 * a * w * w * u
+    def f(v: float) -> tuple[float, float]:
+        w = G * K + a * v * v
+        sw = math.sqrt(w)
+        return w * sw * v - GT, w * sw + 3 * a * v * v * sw
 
-    u = _newton_bracketed(p, 0.0, K, T2G2 / (G * K) ** 3)
-    return K - u, u
+    v = _newton_bracketed(f, 0.0, math.sqrt(K), GT / (G * K) ** 1.5)
+    u = v * v
+    return K - u, u, v
+
+
+def _q52(K: float, a: float, k: float) -> float:
+    """q of (K - a k)^3 (K - k) = K^4 + k q(k), a = 1 - Gamma."""
+    return -K**3 * (1 + 3 * a) + k * (3 * K * K * a * (1 + a) + k * (-K * a * a * (3 + a) + k * a**3))
 
 
 def _two_product(a: float, b: float) -> tuple[float, float]:
@@ -114,7 +121,8 @@ def _check_tension(rod: Rod, tension: float) -> float:
 def kappa_of_tension(rod: Rod, tension: float) -> float:
     """Asymptotic curvature kappa(T): the root of (52) in (0, K) (needs Gamma < 4/3)."""
     rod.require_perversion_regime("the asymptotic helices (52)")
-    return _solve52(rod, _check_tension(rod, tension))[0]
+    T = _check_tension(rod, tension)
+    return _solve52(rod, T, _diff_of_products(rod.K, rod.K, rod.Gamma, T))[0]
 
 
 def tension_of_kappa(rod: Rod, kappa: float) -> float:
@@ -141,6 +149,11 @@ def spectrum_coefficients(rod: Rod, kappa: float, u: float | None = None) -> tup
 
 def _discriminant(rod: Rod, k: float, u: float) -> float:
     """a^2 - 4b, factored as u * P(k) / (G^2 L^2) to keep digits near kappa = K."""
+    return u * _discriminant_factor(rod, k)
+
+
+def _discriminant_factor(rod: Rod, k: float) -> float:
+    """P(k)/(G^2 L^2) of :func:`_discriminant`."""
     K, L, G = rod.K, rod.Lambda, rod.Gamma
     P = (G**4 * K * k**2 - G**4 * k**3 - 4 * G**3 * K * L * k**2 - 2 * G**3 * K * k**2
          + 8 * G**3 * L * k**3 + 2 * G**3 * k**3 - 2 * G**2 * K**2 * L * k
@@ -149,7 +162,7 @@ def _discriminant(rod: Rod, k: float, u: float) -> float:
          - 12 * G * K * L**2 * k**2 - 54 * G * K * L * k**2 + 40 * G * L * k**3 + K**3 * L**2
          - 9 * K**2 * L**2 * k - 16 * K**2 * L * k + 8 * K * L**2 * k**2 + 32 * K * L * k**2
          - 16 * L * k**3)
-    return u * P / (G * G * L * L)
+    return P / (G * G * L * L)
 
 
 @dataclass(frozen=True)
@@ -206,51 +219,56 @@ def asymptotic_helix(rod: Rod, tension: float | None = None, *, kappa: float | N
     if sum(given) != 1:
         raise ParameterError("give exactly one of tension, kappa, mu")
     K, G = rod.K, rod.Gamma
+    phic = K / math.sqrt(G)
     if tension is not None:
         T = _check_tension(rod, tension)
-        k, u = _solve52(rod, T)
+        deficit = _diff_of_products(K, K, G, T)  # K^2 - G T
+        k, u, v = _solve52(rod, T, deficit)
     elif mu is not None:
-        phic = K / math.sqrt(G)
         m = check_real("mu", mu, lo=-phic, hi=0.0, why=" (mu = sqrt(T) - K/sqrt(Gamma))")
         T = (phic + m) ** 2
-        k, u = _solve52(rod, T)
+        deficit = -G * m * (2 * phic + m)  # K^2 - G (phic + mu)^2, exactly as a product
+        k, u, v = _solve52(rod, T, deficit)
     else:
         k = check_real("kappa", kappa, lo=0.0, hi=K)
         u = K - k
-        T = (K - k * (1 - G)) ** 1.5 * math.sqrt(u) / G
-    tau = math.sqrt(k * u / G)
+        v = math.sqrt(u)
+        T = (K - k * (1 - G)) ** 1.5 * v / G
+        # K^2 - G T = (K^4 - G^2 T^2)/(K^2 + G T) with K^4 - G^2 T^2 = -k q(k) from (52)
+        deficit = -k * _q52(K, 1 - G, k) / (K * K + G * T) if G * T >= 0.5 * K * K else _diff_of_products(K, K, G, T)
+    tau = math.sqrt(k / G) * v
     gamma = u / k + G
     lam2 = k * k + tau * tau
     Xp = np.array([gamma * k * tau, 0.0, gamma * tau * tau, k, 0.0, tau])
     Xm = Xp * np.array([-1.0, 1, 1, 1, 1, -1])
     I1 = k * k + (G + 2 * gamma) * tau * tau
-    eig, spec, rates = _eigen(rod, k, u)
+    eig, spec, rates = _eigen(rod, k, u, v)
     return Helix(
         tension=T, curvature=k, torsion=tau, gamma=gamma, state=Xp, state_minus=Xm,
         force=Xp[:3].copy(), moment=np.array([k - K, 0.0, G * tau]),
         invariants=np.array([I1, T * T, 0.0]), radius=k / lam2, pitch=2 * math.pi * tau / lam2,
         handedness="right", eigenvalues=eig, spectrum=spec, rates=rates,
-        mu=math.sqrt(T) - K / math.sqrt(G), curvature_deficit=u,
+        mu=-deficit / (G * (math.sqrt(T) + phic)), curvature_deficit=u,
     )
 
 
-def _eigen(rod: Rod, k: float, u: float) -> tuple[NDArray, str, tuple[float, float]]:
+def _eigen(rod: Rod, k: float, u: float, v: float) -> tuple[NDArray, str, tuple[float, float]]:
+    """Nonzero eigenvalues at X+- from (a, b) and disc = a^2 - 4b = u P(k) (v = sqrt(u))."""
     a, b = spectrum_coefficients(rod, k, u)
-    disc = _discriminant(rod, k, u)
-    if disc < 0.0:
+    P = _discriminant_factor(rod, k)
+    if P < 0.0 or u == 0.0:
         # sigma^2 = (sqrt(b) - a/2)/2, nu^2 = (sqrt(b) + a/2)/2; the one that would cancel is
-        # formed from sigma^2 nu^2 = -disc/16 instead.
-        sb, q = math.sqrt(b), -0.25 * disc
+        # formed from sigma nu = sqrt(-disc)/4 = v sqrt(-P)/4 instead (no underflow of u).
+        sb, root_q = math.sqrt(b), 0.25 * v * math.sqrt(max(-P, 0.0))
         if a >= 0.0:
-            nu2 = 0.5 * (sb + 0.5 * a)
-            sigma2 = 0.25 * q / nu2
+            nu = math.sqrt(0.5 * (sb + 0.5 * a))
+            sigma = root_q / nu
         else:
-            sigma2 = 0.5 * (sb - 0.5 * a)
-            nu2 = 0.25 * q / sigma2
-        sigma, nu = math.sqrt(sigma2), math.sqrt(nu2)
+            sigma = math.sqrt(0.5 * (sb - 0.5 * a))
+            nu = root_q / sigma
         ev = np.array([sigma + 1j * nu, sigma - 1j * nu, -sigma + 1j * nu, -sigma - 1j * nu, 0, 0])
         return ev, "complex", (sigma, nu)
-    zbig = 0.5 * (-a + math.sqrt(disc))
+    zbig = 0.5 * (-a + v * math.sqrt(P))
     r2, r1 = math.sqrt(zbig), math.sqrt(b / zbig)
     return np.array([r2, r1, -r1, -r2, 0, 0], dtype=complex), "real", (r1, r2)
 

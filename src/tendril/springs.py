@@ -22,7 +22,7 @@ import math
 from scipy.optimize import brentq
 
 from ._validate import ParameterError, check_real
-from .helices import _solve52, kappa_of_tension
+from .helices import asymptotic_helix
 from .rod import Rod
 
 __all__ = [
@@ -36,11 +36,10 @@ __all__ = [
 def perversion_spring_extension(rod: Rod, tension: float) -> float:
     """Axial separation d(T) of points one unstressed turn apart, eq. (59) with kappa from (52).
 
-    d = (2 pi/K) sqrt((K - kappa)/(K - kappa(1 - Gamma))).
+    d = (2 pi/K) sqrt((K - kappa)/(K - kappa(1 - Gamma))) = 2 pi tau/(lambda K) on the ellipse (50).
     """
-    kappa_of_tension(rod, tension)  # validates tension and Gamma
-    k, u = _solve52(rod, float(tension))
-    return 2 * math.pi / rod.K * math.sqrt(u / (rod.K - k * (1 - rod.Gamma)))
+    h = asymptotic_helix(rod, tension)  # validates tension and Gamma
+    return 2 * math.pi * h.torsion / (h.wavenumber * rod.K)  # = (59); tau keeps its digits as T -> 0
 
 
 def perversion_spring_tension(rod: Rod, d: float) -> float:
