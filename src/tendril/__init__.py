@@ -71,7 +71,15 @@ __all__ = sorted([*(n for n, v in globals().items()
                   *_LAZY])
 
 
+#: task modules reachable as attributes (``tendril.springs.perversion_spring_tension``)
+_SUBMODULES = ("springs", "contact", "shooting", "collocation", "zeta3", "symbolic", "figures", "plotting",
+               "frame", "mesh", "export", "rod_contact", "normal_form", "perversion", "family", "connections",
+               "periodic")
+
+
 def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'tendril' has no attribute {name!r}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 from . import __version__
@@ -14,8 +15,18 @@ COMMANDS = ["helix", "spring", "contact", "figures", "export", "normal_form", "p
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit code 2, no usage dump
+    """One-line errors (exit code 2, no usage dump); negative numbers in any notation (-1e-10,
+    -inf) are values, not options."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+    def error(self, message: str) -> None:
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,3 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     except ConvergenceError as e:
         print(f"tendril {args.command}: solver failed: {e}", file=sys.stderr)
         return 3
+    except OSError as e:
+        print(f"tendril {args.command}: error: cannot write output: {e}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(f"tendril {args.command}: error: out of memory; ask for fewer points (a shorter --length, "
+              "a larger step)", file=sys.stderr)
+        return 1

@@ -74,8 +74,8 @@ from . import _kernels as kn
 from ._validate import ConvergenceError, ParameterError, check_choice, check_real
 from .helices import Helix, asymptotic_helix
 from .kirchhoff import R1, R2, jacobian, rhs
-from .orbit import RodOrbit
-from .rod import Rod
+from .orbit import RodOrbit, arclength
+from .rod import Rod, check_rod
 from .shooting import (
     START_DISTANCE,
     Chart,
@@ -262,7 +262,7 @@ class Connection(RodOrbit):
 
     def evaluate(self, s: ArrayLike) -> NDArray:
         """State (F1, F2, F3, kappa1, kappa2, kappa3) at ``s``: (6,) for a scalar, else s.shape + (6,)."""
-        s = np.asarray(s, dtype=float)
+        s = arclength(s)
         x = s.ravel()
         out = np.empty((x.size, 6))
         left = x <= 0.0
@@ -508,8 +508,12 @@ def scan_connections(rod: Rod, tension: float | None = None, kind: str = "hetero
                      *, mu: float | None = None, kappa: float | None = None, n_labels: int = 720,
                      resolution: float = 1e-5, tol: float = 1e-10, s_limit: float | None = None) -> ConnectionScan:
     """:func:`find_connections` with the record of every candidate (see :class:`ConnectionScan`)."""
+    check_rod(rod)
     kind = check_choice("kind", kind, KINDS)
-    N = int(check_real("max_crossings", max_crossings, lo=1, hi=12, lo_closed=True, hi_closed=True))
+    N = check_real("max_crossings", max_crossings, lo=1, hi=12, lo_closed=True, hi_closed=True)
+    if N != int(N) or isinstance(max_crossings, bool):
+        raise ParameterError(f"max_crossings = {max_crossings!r} is not an integer; valid range: 1, 2, ..., 12")
+    N = int(N)
     M = int(check_real("n_labels", n_labels, lo=16, hi=100_000, lo_closed=True, hi_closed=True))
     resolution = check_real("resolution", resolution, lo=1e-12, hi=2 * math.pi / M, lo_closed=True, hi_closed=True)
     tol = check_real("tol", tol, lo=1e-13, hi=1e-6, lo_closed=True, hi_closed=True)
@@ -637,6 +641,7 @@ def find_connections(rod: Rod, tension: float | None = None, kind: str = "hetero
     crossing 1 there is also one with F3 = -T and a tight loop.  :func:`scan_connections` gives the
     same with the record of every rejected candidate.
     """
+    check_rod(rod)
     scan = scan_connections(rod, tension, kind, max_crossings, mu=mu, kappa=kappa, n_labels=n_labels,
                             resolution=resolution, tol=tol, s_limit=s_limit)
     if not scan.complete:

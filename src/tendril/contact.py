@@ -21,7 +21,7 @@ from scipy.optimize import brentq
 
 from ._validate import ParameterError, check_real
 from .helices import _newton_bracketed, tension_of_kappa
-from .rod import Rod
+from .rod import Rod, check_rod
 
 __all__ = ["XI_C", "contact_curve", "turn_contact_distance", "is_admissible", "OptimalHelix",
            "optimal_helix", "critical_diameter", "ContactLimit", "self_contact_limit"]
@@ -139,6 +139,7 @@ def optimal_helix(D: float = 1.0) -> OptimalHelix:
 def critical_diameter(rod: Rod) -> float:
     """D0 = (4 + Gamma tau_o^2)/(2K), tau_o = D tau at the optimal-helix corner (ERRATA 16):
     the diameter at which the optimal helix lies on the ellipse (50)."""
+    check_rod(rod)
     rod.require_perversion_regime("critical_diameter")
     to = float(contact_curve(1.0, _corner_xi())[1])
     return (4.0 + rod.Gamma * to * to) / (2.0 * rod.K)
@@ -166,6 +167,7 @@ def self_contact_limit(rod: Rod, D: float) -> ContactLimit:
     the ellipse condition kappa^2 - K kappa + Gamma tau^2 = 0 becomes D = (a^2 + Gamma b^2)/(K a),
     solved for xi between the corner and 2 pi.  For D >= D0 the bound kappa = 2/D is active.
     """
+    check_rod(rod)
     rod.require_perversion_regime("self_contact_limit")
     D = check_real("D", D, lo=0.0)
     K, G = rod.K, rod.Gamma

@@ -25,7 +25,7 @@ from ._io import atomic_path
 from ._validate import ConvergenceError, ParameterError, check_choice, check_real
 from .helices import Helix, asymptotic_helix, tension_of_kappa
 from .perversion import METHODS, Perversion, continue_perversion
-from .rod import Rod
+from .rod import Rod, check_rod
 
 __all__ = ["Family", "perversion_family", "continue_family", "PARAMETERS", "TABLE_COLUMNS"]
 
@@ -130,6 +130,7 @@ def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: i
     (otherwise members are rebuilt on demand from their nodes); ``progress(done, total)`` is called
     after each member.
     """
+    check_rod(rod)
     check_choice("parameter", parameter, PARAMETERS)
     check_choice("method", method, METHODS)
     rod.require_perversion_regime("a perversion family")

@@ -1028,7 +1028,14 @@ def make_figures(out_dir: str | Path, only: Iterable[int] | None = None, *, quic
     instead of stopping the others.  ``progress(i, n, number, result)`` is called before (result
     None) and after each figure.
     """
+    if isinstance(only, str):
+        try:
+            only = [int(x) for x in only.split(",") if x.strip()]
+        except ValueError:
+            raise ParameterError(f"only = {only!r} is not a comma-separated list of figure numbers") from None
     nums = sorted(FIGURES) if only is None else list(only)
+    if not nums:
+        raise ParameterError("only is empty; give figure numbers, e.g. only=[13, 21], or None for all")
     unknown = [k for k in nums if k not in FIGURES]
     if unknown:
         raise ParameterError(f"figure {unknown[0]} is not one of the computed figures; choose from "

@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import ParameterError, check_choice, check_real
 from .helices import Helix, asymptotic_helix
 from .kirchhoff import moment, rhs
-from .orbit import RodOrbit
+from .orbit import RodOrbit, arclength
 from .rod import Rod
 
 __all__ = ["HelixOrbit", "Shape", "rod_shape", "default_half_length", "arclength_grid"]
@@ -55,6 +55,8 @@ def _diff_weights(at: float) -> NDArray:
 
 _DIFF5 = (_diff_weights(0.0), _diff_weights(1.0))
 DEFAULT_MAX_STEP = 0.05
+#: Largest number of integration steps of one :func:`rod_shape` (memory: ~0.5 kB a step).
+MAX_STEPS = 4e6
 
 
 class HelixOrbit(RodOrbit):
@@ -75,7 +77,7 @@ class HelixOrbit(RodOrbit):
         self.width = 0.0
 
     def evaluate(self, s: ArrayLike) -> NDArray:
-        s = np.asarray(s, dtype=float)
+        s = arclength(s)
         return np.broadcast_to(self.state, s.shape + (6,)).copy()
 
     def __repr__(self) -> str:
@@ -220,6 +222,10 @@ def rod_shape(orbit: RodOrbit, s: ArrayLike, *, max_step: float = DEFAULT_MAX_ST
     if s.size > 1 and not np.all(np.diff(s) > 0):
         raise ParameterError("s must be strictly increasing")
     max_step = check_real("max_step", max_step, lo=0.0, hi=1.0, hi_closed=True)
+    steps = (max(float(s.max()), 0.0) - min(float(s.min()), 0.0)) / max_step
+    if steps > MAX_STEPS:
+        raise ParameterError(f"s spans {steps * max_step:.4g} in steps <= {max_step:g}: {steps:.3g} steps; valid: at "
+                             f"most {MAX_STEPS:g} (|s| up to ~{0.5 * MAX_STEPS * max_step:.3g}; evaluate() has no limit)")
 
     pos, ipos = _outward_grid(s[s > 0], max_step)
     neg, ineg = _outward_grid(-s[s < 0][::-1], max_step)

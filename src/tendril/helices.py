@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._validate import ParameterError, check_real
-from .rod import Rod
+from .rod import Rod, check_rod
 
 __all__ = ["Helix", "helix_state", "asymptotic_helix", "T_star", "kappa_of_tension",
            "tension_of_kappa", "spectrum_coefficients"]
@@ -27,6 +27,7 @@ def helix_state(rod: Rod, kappa: float, tau: float) -> NDArray:
     gamma = K/kappa - 1 + Gamma (1 - tau0/tau) (ERRATA 6: an equilibrium for every kappa != 0).
     X+- of (145) are ``helix_state(rod, kappa, +-tau)``.
     """
+    check_rod(rod)
     kappa = check_real("kappa", kappa, lo=0.0)
     tau = check_real("tau", tau)
     if tau == 0.0 and rod.tau0 != 0.0:
@@ -120,6 +121,7 @@ def _check_tension(rod: Rod, tension: float) -> float:
 
 def kappa_of_tension(rod: Rod, tension: float) -> float:
     """Asymptotic curvature kappa(T): the root of (52) in (0, K) (needs Gamma < 4/3)."""
+    check_rod(rod)
     rod.require_perversion_regime("the asymptotic helices (52)")
     T = _check_tension(rod, tension)
     return _solve52(rod, T, _diff_of_products(rod.K, rod.K, rod.Gamma, T))[0]
@@ -127,6 +129,7 @@ def kappa_of_tension(rod: Rod, tension: float) -> float:
 
 def tension_of_kappa(rod: Rod, kappa: float) -> float:
     """T(kappa) from (52): T = [K - kappa(1-Gamma)]^{3/2} (K - kappa)^{1/2} / Gamma."""
+    check_rod(rod)
     kappa = check_real("kappa", kappa, lo=0.0, hi=rod.K)
     return (rod.K - kappa * (1 - rod.Gamma)) ** 1.5 * math.sqrt(rod.K - kappa) / rod.Gamma
 
@@ -214,6 +217,7 @@ def asymptotic_helix(rod: Rod, tension: float | None = None, *, kappa: float | N
     Give exactly one of ``tension`` (0 < T < K^2/Gamma), ``kappa`` (0 < kappa < K) or
     ``mu = sqrt(T) - K/sqrt(Gamma)`` (section 4; -K/sqrt(Gamma) < mu < 0).
     """
+    check_rod(rod)
     rod.require_perversion_regime("the asymptotic helices (52)")
     given = [x is not None for x in (tension, kappa, mu)]
     if sum(given) != 1:
@@ -248,7 +252,7 @@ def asymptotic_helix(rod: Rod, tension: float | None = None, *, kappa: float | N
         force=Xp[:3].copy(), moment=np.array([k - K, 0.0, G * tau]),
         invariants=np.array([I1, T * T, 0.0]), radius=k / lam2, pitch=2 * math.pi * tau / lam2,
         handedness="right", eigenvalues=eig, spectrum=spec, rates=rates,
-        mu=-deficit / (G * (math.sqrt(T) + phic)), curvature_deficit=u,
+        mu=m if mu is not None else -deficit / (G * (math.sqrt(T) + phic)), curvature_deficit=u,
     )
 
 
@@ -278,6 +282,7 @@ def T_star(rod: Rod) -> float:
 
     The root kappa* of the discriminant of m^4 + a m^2 + b in (0, K); T* = T(kappa*).
     """
+    check_rod(rod)
     from scipy.optimize import brentq  # not at import time: keeps `import tendril` light
 
     rod.require_perversion_regime("T_star")

@@ -33,8 +33,8 @@ from . import _normal_form_generated as _gen
 from ._validate import ConvergenceError, ParameterError, check_choice, check_real
 from .helices import Helix, asymptotic_helix
 from .kirchhoff import first_integrals, rhs
-from .orbit import RodOrbit
-from .rod import Rod
+from .orbit import RodOrbit, arclength
+from .rod import Rod, check_rod
 
 __all__ = ["NormalFormCoefficients", "normal_form_coefficients", "ApproximatePerversion",
            "NormalFormDiagnostics", "approximate_perversion", "ConvergenceStudy", "convergence_study",
@@ -108,6 +108,7 @@ def _scalar(a: NDArray) -> NDArray | float:
 
 def normal_form_coefficients(rod: Rod) -> NormalFormCoefficients:
     """The coefficients of sections 4 and 6 for ``rod`` (needs Gamma < 4/3, tau0 = 0)."""
+    check_rod(rod)
     rod.require_perversion_regime("the normal forms of sections 4-6")
     return _coefficients(rod.K, rod.Lambda, rod.Gamma)
 
@@ -278,7 +279,7 @@ class ApproximatePerversion(RodOrbit):
 
     def evaluate(self, s: ArrayLike) -> NDArray:
         """Approximate state X(s): shape (6,) for a scalar, (n, 6) for n values (any s)."""
-        xy = self.normal_form_state(s)
+        xy = self.normal_form_state(arclength(s))
         return self._map_back(xy[..., 0], xy[..., 1])
 
     def initial_guess(self, s: ArrayLike) -> NDArray:
@@ -342,6 +343,7 @@ def approximate_perversion(rod: Rod, tension: float | None = None, *, mu: float 
     (3 as in the paper; 5 raises the convergence rates by one power of mu, 4 does not).
     Valid near the bifurcation, mu = sqrt(T) - K/sqrt(Gamma) < 0 small.
     """
+    check_rod(rod)
     rod.require_perversion_regime("the normal forms of sections 4-6")
     check_choice("method", method, METHODS)
     if order not in ORDERS:
@@ -405,6 +407,7 @@ def convergence_study(rod: Rod, mus: ArrayLike | None = None, *, order: int = 3,
     ``profile``: True compares whole orbits with ``solver(rod, mu)`` (default
     tendril.perversion.solve_perversion), False does not, 'auto' does when the solver imports.
     """
+    check_rod(rod)
     mu_arr = -np.abs(np.geomspace(0.04, 0.002, 8) if mus is None else np.asarray(mus, dtype=float))
     if mu_arr.size < 2:
         raise ParameterError(f"mus has {mu_arr.size} value(s); valid: at least 2 for a slope")

@@ -14,10 +14,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._validate import ParameterError
 from .helices import Helix
 from .rod import Rod
 
-__all__ = ["RodOrbit"]
+__all__ = ["RodOrbit", "arclength"]
+
+
+def arclength(s: ArrayLike) -> NDArray:
+    """``s`` as a float array, or :class:`ParameterError` if it is not finite numbers."""
+    try:
+        x = np.asarray(s, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"s = {s!r} is not a number or an array of numbers; valid: finite arclengths") from None
+    if not np.all(np.isfinite(x)):
+        bad = x[~np.isfinite(x)].ravel()[0]
+        raise ParameterError(f"s = {bad} is not finite; valid range: any finite arclength")
+    return x
 
 
 class RodOrbit(ABC):

@@ -43,8 +43,8 @@ from ._validate import ConvergenceError, check_choice, check_real
 from .connections import DENSE_STEP, _Dense
 from .helices import Helix, asymptotic_helix
 from .kirchhoff import R1R2, R2, first_integrals
-from .orbit import RodOrbit
-from .rod import Rod
+from .orbit import RodOrbit, arclength
+from .rod import Rod, check_rod
 from .shooting import integrate
 
 __all__ = ["FIXES", "PeriodicChain", "ChainDiagnostics", "ChainBranch", "periodic_chain", "periodic_chains",
@@ -108,7 +108,7 @@ class PeriodicChain(RodOrbit):
 
     def evaluate(self, s: ArrayLike) -> NDArray:
         """State at ``s`` (any real s): (6,) for a scalar, else s.shape + (6,)."""
-        s = np.asarray(s, dtype=float)
+        s = arclength(s)
         x = np.mod(s.ravel(), self.period)
         q = self.quarter_period
         half = x >= 2 * q  # X(s + 2q) = R1R2 X(s)
@@ -266,6 +266,7 @@ def periodic_chains(rod: Rod, tension: float | None = None, n: int = 3, *, mu: f
     Raises :class:`ConvergenceError` when fewer than ``n`` members are resolved (their distance
     from the perversion, ~exp(-sigma P/2), falls below ~1e-9 beyond some period).
     """
+    check_rod(rod)
     fix = check_choice("fix", fix, FIXES)
     n = int(check_real("n", n, lo=1, hi=50, lo_closed=True, hi_closed=True))
     tol = check_real("tol", tol, lo=1e-13, hi=1e-6, lo_closed=True, hi_closed=True)
@@ -300,6 +301,7 @@ def periodic_chain(rod: Rod, tension: float | None = None, period: float | None 
     """One chain at tension T (or ``mu``, ``kappa``): the member ``index`` (0 = shortest) selected by
     ``fix`` (see :func:`periodic_chains`), or, with ``period`` given, the branch member of that period
     (``fix`` and ``index`` are then ignored; I1 is free)."""
+    check_rod(rod)
     if period is None:
         index = int(check_real("index", index, lo=0, hi=49, lo_closed=True, hi_closed=True))
         return periodic_chains(rod, tension, index + 1, mu=mu, kappa=kappa, fix=fix, tol=tol)[index]

@@ -36,8 +36,8 @@ from ._validate import ConvergenceError, check_choice, check_real
 from .collocation import collocate_half_orbit, mesh_step
 from .helices import Helix, T_star, asymptotic_helix, kappa_of_tension
 from .kirchhoff import R1
-from .orbit import RodOrbit
-from .rod import Rod
+from .orbit import RodOrbit, arclength
+from .rod import Rod, check_rod
 from .shooting import (
     Subspaces,
     amplification,
@@ -139,7 +139,7 @@ class Perversion(RodOrbit):
     def evaluate(self, s: ArrayLike) -> NDArray:
         """State (F1, F2, F3, kappa1, kappa2, kappa3) at arclength ``s``: (6,) for a scalar, else
         s.shape + (6,).  Any |s|: beyond the core the tails follow the linearisation at X+-."""
-        s = np.asarray(s, dtype=float)
+        s = arclength(s)
         x = s.ravel()
         out = np.empty((x.size, 6))
         left = x <= 0.0
@@ -264,6 +264,7 @@ def solve_perversion(rod: Rod, tension: float | None = None, *, mu: float | None
     Raises :class:`ParameterError` for T outside (0, K^2/Gamma), Gamma >= 4/3 or tau0 != 0, and
     :class:`ConvergenceError` (with the numbers) when the tolerance cannot be met.
     """
+    check_rod(rod)
     method = check_choice("method", method, METHODS)
     tol = check_real("tol", tol, lo=1e-13, hi=1e-4, lo_closed=True, hi_closed=True)
     helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 from ._validate import ParameterError, check_choice, check_real
 
-__all__ = ["Rod", "Scales", "CrossSection"]
+__all__ = ["Rod", "Scales", "CrossSection", "check_rod"]
 
 GAMMA_SUPERCRITICAL = 4.0 / 3.0
 
@@ -179,6 +179,9 @@ class Rod:
         Shear modulus mu = E/(2(1+poisson)); Lambda = I2/I1; Gamma = mu J/(E I1).  The length
         unit is L = 1/curvature, so the returned rod has K = 1 and ``scales`` set.
         """
+        if not isinstance(section, CrossSection):
+            raise ParameterError(f"section = {section!r} is not a CrossSection; use CrossSection.circle(d), "
+                                 ".ellipse(w1, w2) or .rectangle(w1, w2)")
         E = check_real("E", E, lo=0.0)
         nu = check_real("poisson", poisson, lo=-1.0, hi=0.5, hi_closed=True)
         K_si = check_real("curvature", curvature, lo=0.0)
@@ -194,3 +197,11 @@ class Rod:
         if self.scales is None:
             raise ParameterError("this Rod has no SI scales; build it with Rod.from_material(...)")
         return self.scales.to_si(value, kind)
+
+
+def check_rod(rod: object) -> Rod:
+    """``rod`` if it is a :class:`Rod`, else :class:`ParameterError` saying how to make one."""
+    if not isinstance(rod, Rod):
+        raise ParameterError(f"rod = {rod!r} is not a tendril.Rod; make one with Rod(K=1, Lambda=1, Gamma=0.75) "
+                             "or Rod.from_material(...)")
+    return rod

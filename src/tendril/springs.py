@@ -23,7 +23,7 @@ from scipy.optimize import brentq
 
 from ._validate import ParameterError, check_real
 from .helices import asymptotic_helix
-from .rod import Rod
+from .rod import Rod, check_rod
 
 __all__ = [
     "perversion_spring_tension", "perversion_spring_extension", "perversion_spring_fraction",
@@ -38,6 +38,7 @@ def perversion_spring_extension(rod: Rod, tension: float) -> float:
 
     d = (2 pi/K) sqrt((K - kappa)/(K - kappa(1 - Gamma))) = 2 pi tau/(lambda K) on the ellipse (50).
     """
+    check_rod(rod)
     h = asymptotic_helix(rod, tension)  # validates tension and Gamma
     return 2 * math.pi * h.torsion / (h.wavenumber * rod.K)  # = (59); tau keeps its digits as T -> 0
 
@@ -45,6 +46,7 @@ def perversion_spring_extension(rod: Rod, tension: float) -> float:
 def perversion_spring_tension(rod: Rod, d: float) -> float:
     """Tension T(d) of the perversion spring, eq. (60):
     T = (K^3 Gamma/2 pi) d / (1 - d^2 K^2 (1 - Gamma)/(4 pi^2))^2, 0 <= d <= 2 pi/K."""
+    check_rod(rod)
     rod.require_perversion_regime("the perversion spring (60)")
     dmax = 2 * math.pi / rod.K
     d = check_real("d", d, lo=0.0, hi=dmax, lo_closed=True, hi_closed=True, why=" (2 pi/K: straight)")
@@ -67,6 +69,7 @@ def perversion_spring_fraction_series(delta: float, Gamma: float) -> float:
 
 def perversion_hooke_constant(rod: Rod) -> float:
     """dT/dd at d = 0 of (60): K^3 Gamma/(2 pi) (scaled)."""
+    check_rod(rod)
     rod.require_perversion_regime("the perversion spring (60)")
     return rod.K**3 * rod.Gamma / (2 * math.pi)
 
@@ -86,6 +89,7 @@ def _require_helical(rod: Rod) -> float:
 
 def helical_rest_fraction(rod: Rod) -> float:
     """delta0 = tau0/lambda0 = tau0/sqrt(K^2 + tau0^2), the unstressed fraction (67)."""
+    check_rod(rod)
     t0 = _require_helical(rod)
     return t0 / math.hypot(rod.K, t0)
 
@@ -93,6 +97,7 @@ def helical_rest_fraction(rod: Rod) -> float:
 def helical_spring_tension(rod: Rod, delta: float) -> float:
     """T(delta) = K tau0/sqrt(1 - delta^2) - tau0^2/delta, eq. (69) (scaled by EI1), for
     delta0 <= delta < 1."""
+    check_rod(rod)
     t0 = _require_helical(rod)
     d0 = helical_rest_fraction(rod)
     delta = check_real("delta", delta, lo=d0, hi=1.0, lo_closed=True, why=" (delta0 = tau0/lambda0)")
@@ -101,6 +106,7 @@ def helical_spring_tension(rod: Rod, delta: float) -> float:
 
 def helical_spring_extension(rod: Rod, tension: float) -> float:
     """Inverse of :func:`helical_spring_tension`: delta(T) for T >= 0 (T(delta) is increasing)."""
+    check_rod(rod)
     _require_helical(rod)
     T = check_real("tension", tension, lo=0.0, lo_closed=True)
     d0 = helical_rest_fraction(rod)
@@ -115,6 +121,7 @@ def helical_spring_extension(rod: Rod, tension: float) -> float:
 
 def helical_hooke_constant(rod: Rod) -> float:
     """dT/d delta at delta0: (K^2 + tau0^2)^2/K^2 (scaled; ERRATA 14)."""
+    check_rod(rod)
     t0 = _require_helical(rod)
     return (rod.K**2 + t0**2) ** 2 / rod.K**2
 

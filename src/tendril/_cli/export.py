@@ -58,17 +58,25 @@ def run(args: argparse.Namespace) -> int:
     if fmt not in FORMATS:
         raise ParameterError(f"format = {fmt!r} is not known (from --out {args.out!r}); choose one of "
                              f"{', '.join(FORMATS)} with --format")
-    rpl = check_real("rings-per-length", args.rings_per_length, lo=0.0)
+    suffix = Path(args.out).suffix.lstrip(".").lower()
+    if args.format and suffix in FORMATS and suffix != fmt:
+        raise ParameterError(f"--format = {fmt!r} does not match the --out suffix {suffix!r}; use one of them")
+    rpl = check_real("rings-per-length", args.rings_per_length, lo=0.0, hi=1000.0, hi_closed=True)
+    check_real("sides", args.sides, lo=3, hi=256, lo_closed=True, hi_closed=True)
     orbit = _orbit(rod, args)
     if args.length is None:
         s_range = None
     else:
-        half = 0.5 * check_real("length", args.length, lo=0.0)
+        half = 0.5 * check_real("length", args.length, lo=0.0, hi=1e5, hi_closed=True)
         s_range = (-half, half)
     thick = max_diameter(orbit, s_range)
     lo, hi = thick.s_range
     per = 2.5 * rpl if fmt == "vtp" else rpl
-    s = np.linspace(lo, hi, max(int(np.ceil((hi - lo) * per)), 1) + 1)
+    n = max(int(np.ceil((hi - lo) * per)), 1) + 1
+    if n * (1 if fmt == "vtp" else args.sides) > 2e7:
+        raise ParameterError(f"--length x --rings-per-length x --sides asks for {n * args.sides:.3g} mesh vertices; "
+                             "valid: at most 2e7 (a shorter --length or fewer rings)")
+    s = np.linspace(lo, hi, n)
     shape = rod_shape(orbit, s)
     rows = {"file": args.out, "format": fmt, "object": "helix" if args.helix else "perversion",
             "tension T": orbit.helix.tension, "asymptotic curvature": orbit.helix.curvature,

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from .._validate import ParameterError
+from .._validate import ParameterError, check_real
 from ..family import PARAMETERS, perversion_family
 from ..perversion import METHODS
 from .common import add_rod_options, emit, rod_from_args
@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
     tensions, values = _numbers("--tensions", args.tensions), _numbers("--values", args.values)
     if args.out is not None and not args.out.lower().endswith((".csv", ".json")):
         raise ParameterError(f"--out = {args.out!r} must end in .csv or .json")
+    check_real("--tol", args.tol, lo=1e-13, hi=1e-4, lo_closed=True, hi_closed=True)
     progress = None if args.quiet else _progress
     t0 = time.perf_counter()
     fam = perversion_family(rod, tensions, n=args.n, parameter=args.parameter, values=values, tension=args.tension,

@@ -13,8 +13,12 @@ import numpy as np
 
 from .. import __version__
 from .._io import write_text_atomic
+from .._validate import ParameterError, check_real
 from ..perversion import METHODS, Perversion, solve_perversion
 from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice, to_jsonable
+
+#: Largest number of written orbit points.
+MAX_POINTS = 2e6
 
 ORBIT_COLUMNS = ("s", "F1", "F2", "F3", "kappa1", "kappa2", "kappa3", "curvature")
 
@@ -38,15 +42,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .._validate import check_real
-
     rod = rod_from_args(args)
+    ds = check_real("--ds", args.ds, lo=0.0, hi=10.0, hi_closed=True)
+    S_given = None if args.half_length is None else check_real("--half-length", args.half_length, lo=0.0,
+                                                               hi=1e5, hi_closed=True)
     pv = solve_perversion(rod, **tension_choice(args, rod, default_mu=-0.1), method=args.method, tol=args.tol)
     rows = summary_rows(pv)
     if args.out is not None:
-        ds = check_real("--ds", args.ds, lo=0.0)
-        S = 0.5 * pv.width + 4 * math.pi / pv.helix.wavenumber if args.half_length is None else \
-            check_real("--half-length", args.half_length, lo=0.0)
+        S = 0.5 * pv.width + 4 * math.pi / pv.helix.wavenumber if S_given is None else S_given
+        if 2 * S / ds > MAX_POINTS:
+            raise ParameterError(f"--half-length / --ds = {S:.6g} / {ds:.6g} asks for {2 * S / ds:.3g} points; "
+                                 f"valid: at most {MAX_POINTS:g} (a larger --ds or a shorter --half-length)")
         rows["files"] = write_files(pv, Path(args.out), S, ds)
         if not args.no_picture:
             from ..figures import perversion_picture

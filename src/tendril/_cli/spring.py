@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .. import springs
-from .._validate import ParameterError
+from .._validate import ParameterError, check_real
 from .common import add_material_options, add_rod_options, emit, rod_from_args
 
 
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         if args.extension is not None:
             d = rod.scales.from_si(args.extension, "length") if si else args.extension
         else:
-            d = args.fraction * turn
+            d = check_real("--fraction", args.fraction, lo=0.0, hi=1.0, lo_closed=True, hi_closed=True) * turn
         T = springs.perversion_spring_tension(rod, d)
     rows = {"extension d (scaled)": d, "fraction delta = dK/2pi": d / turn, "tension T (scaled)": T,
             "Hooke constant dT/dd (scaled)": springs.perversion_hooke_constant(rod),
