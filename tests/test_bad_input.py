@@ -60,3 +60,16 @@ def test_cli_unwritable_output_is_one_line(capsys):
     assert main(["perversion", "--no-picture", "--out", "/proc/tendril-cannot-write"]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "cannot write" in err
+
+
+@pytest.mark.parametrize("call,name", [
+    (lambda: t.springs.perversion_spring_fraction_series(math.nan, 0.75), "delta"),
+    (lambda: t.springs.perversion_spring_fraction_series(5, 0.75), "delta"),
+    (lambda: t.Rod.from_material(E=1, poisson=0.3, section=t.CrossSection.circle(1), curvature=1).si(math.nan, "force"),
+     "value"),
+    (lambda: t.convergence_study(t.Rod(), [-0.01, -0.02], profile="bogus"), "profile"),
+    (lambda: t.periodic_chain(t.Rod(), 0.5, period=50, index=-1), "index"),
+])
+def test_more_api_bad_input(call, name):
+    with pytest.raises(t.ParameterError, match=name):
+        call()

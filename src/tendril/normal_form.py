@@ -416,6 +416,8 @@ def convergence_study(rod: Rod, mus: ArrayLike | None = None, *, order: int = 3,
     cerr = np.array([a.diagnostics.curvature_error for a in approx])
     out = dict(mu=mu_arr, order=order, method=approx[0].method, torsion_error=terr, curvature_error=cerr,
                torsion_slope=_slope(mu_arr, terr), curvature_slope=_slope(mu_arr, cerr))
+    if profile not in (True, False, "auto"):
+        raise ParameterError(f"profile = {profile!r} is not a known option; choose True, False or 'auto'")
     if profile is not False:
         if solver is None:
             try:

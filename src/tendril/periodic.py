@@ -302,8 +302,8 @@ def periodic_chain(rod: Rod, tension: float | None = None, period: float | None 
     ``fix`` (see :func:`periodic_chains`), or, with ``period`` given, the branch member of that period
     (``fix`` and ``index`` are then ignored; I1 is free)."""
     check_rod(rod)
+    index = int(check_real("index", index, lo=0, hi=49, lo_closed=True, hi_closed=True))
     if period is None:
-        index = int(check_real("index", index, lo=0, hi=49, lo_closed=True, hi_closed=True))
         return periodic_chains(rod, tension, index + 1, mu=mu, kappa=kappa, fix=fix, tol=tol)[index]
     tol = check_real("tol", tol, lo=1e-13, hi=1e-6, lo_closed=True, hi_closed=True)
     helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)

@@ -101,12 +101,12 @@ class Scales:
         """Convert a scaled ``value`` of ``kind`` ('length', 'force', 'moment', 'curvature',
         'stiffness' (force per length)) to SI."""
         check_choice("kind", kind, _SI_KINDS)
-        return value * self._factor(kind)
+        return check_real("value", value) * self._factor(kind)
 
     def from_si(self, value: float, kind: str) -> float:
         """Inverse of :meth:`to_si`."""
         check_choice("kind", kind, _SI_KINDS)
-        return value / self._factor(kind)
+        return check_real("value", value) / self._factor(kind)
 
     def _factor(self, kind: str) -> float:
         L = self.length_m

@@ -64,6 +64,8 @@ def perversion_spring_fraction(delta: float, Gamma: float) -> float:
 
 def perversion_spring_fraction_series(delta: float, Gamma: float) -> float:
     """Third-order expansion (64) of (63): T/h = delta + 2 delta^3 (1 - Gamma)."""
+    delta = check_real("delta", delta, lo=0.0, hi=1.0, lo_closed=True, hi_closed=True)
+    Gamma = check_real("Gamma", Gamma, lo=0.0, hi=4 / 3)
     return delta + 2 * delta**3 * (1 - Gamma)
 
 
