@@ -10,6 +10,10 @@ import sys
 from . import __version__
 from ._validate import ConvergenceError, ParameterError
 
+DESCRIPTION = ("Static Kirchhoff rods with intrinsic curvature: helices, perversions, spring laws, "
+               "self-contact, normal forms, figures and 3-D exports (scaled units: length 1/K, force EI1 K^2). "
+               "'tendril COMMAND --help' for each command.")
+
 # Subcommand modules under tendril._cli, each exposing register(subparsers).
 COMMANDS = ["helix", "spring", "contact", "figures", "export", "normal_form", "perversion", "family", "connections"]
 
@@ -30,7 +34,7 @@ _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infin
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="tendril", description=__doc__)
+    p = _Parser(prog="tendril", description=DESCRIPTION)
     p.add_argument("--version", action="version", version=f"tendril {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
