@@ -39,6 +39,7 @@ from .kirchhoff import R1
 from .orbit import RodOrbit, arclength
 from .rod import Rod, check_rod
 from .shooting import (
+    SCRATCH_SCANS,
     Subspaces,
     amplification,
     fixed_point_subspaces,
@@ -351,10 +352,14 @@ def _by_shooting(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[fl
             shot, it = shoot_from_scratch(rod, sub, chart, helix.tension, rtol=rtol, tol=tol, center=label,
                                           half_width=0.5)
     if shot is None:
+        # finer rescans and the fine scan of find_connections (~1500 shots) only where orbits are
+        # short: as T -> 0 they are long and the continuation from the anchor is far cheaper
+        short = _slow_rate(helix) > 0.05
         try:
-            shot, it = shoot_from_scratch(rod, sub, chart, helix.tension, rtol=rtol, tol=tol)
+            shot, it = shoot_from_scratch(rod, sub, chart, helix.tension, rtol=rtol, tol=tol,
+                                          scans=SCRATCH_SCANS if short else SCRATCH_SCANS[:1])
         except ConvergenceError as scratch_error:
-            found = _by_connection_scan(rod, helix, sub, chart, rtol, tol)
+            found = _by_connection_scan(rod, helix, sub, chart, rtol, tol) if short else None
             if found is not None:
                 shot, it = found
             elif anchored:

@@ -375,14 +375,15 @@ def find_brackets(rod: Rod, sub: Subspaces, chart: Chart, tension: float, *, cen
 
 
 def shoot_from_scratch(rod: Rod, sub: Subspaces, chart: Chart, tension: float, *, rtol: float, tol: float,
-                       center: float = math.pi, half_width: float = math.pi) -> tuple[Shot, int]:
+                       center: float = math.pi, half_width: float = math.pi,
+                       scans: tuple[int, ...] = SCRATCH_SCANS) -> tuple[Shot, int]:
     """The perversion by shooting without a guess: :func:`find_brackets` (over the labels within
     ``half_width`` of ``center``), then :func:`solve_label` on each bracket until one converges
     (roots are verified, not trusted).  When a scan finds no root (the window beside a jump of the
-    crossing map narrows, e.g. as Gamma -> 4/3), it is repeated with 4 and 16 times more labels.
-    Returns (final shot, number of shots)."""
+    crossing map narrows, e.g. as Gamma -> 4/3), it is repeated with the next label count of
+    ``scans`` (default 4 and 16 times more labels).  Returns (final shot, number of shots)."""
     errors: list[str] = []
-    for n in SCRATCH_SCANS:
+    for n in scans:
         brackets = find_brackets(rod, sub, chart, tension, center=center, half_width=half_width, n=n)
         for br in brackets:
             try:
@@ -392,6 +393,6 @@ def shoot_from_scratch(rod: Rod, sub: Subspaces, chart: Chart, tension: float, *
                 errors.append(str(e))
         errors.append(f"{len(brackets)} brackets from {n} labels")
     raise ConvergenceError(f"no perversion found by shooting at T = {tension:.12g} (scans of "
-                           f"{', '.join(map(str, SCRATCH_SCANS))} labels; no verified sign change of F2 at a "
+                           f"{', '.join(map(str, scans))} labels; no verified sign change of F2 at a "
                            f"crossing with F3 > 0: {'; '.join(errors)}); try method='collocation' from a "
                            "neighbouring member (perversion_family) or find_connections, which scans finer")
