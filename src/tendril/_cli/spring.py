@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from .. import springs
 from .._validate import ParameterError, check_real
@@ -32,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
         if si:
             raise ParameterError("--tau0 with SI material input is not supported; use scaled units")
         return _helical(args, rod)
-    turn = 2 * 3.141592653589793 / rod.K
+    turn = 2 * math.pi / rod.K
     if args.tension is not None:
         T = rod.scales.from_si(args.tension, "force") if si else args.tension
         d = springs.perversion_spring_extension(rod, T)
