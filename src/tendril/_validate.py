@@ -1,19 +1,50 @@
-"""Input validation with messages that name the parameter, the value and the valid range."""
+"""Input validation with messages that name the parameter, the value and the valid range, and the
+outcome of a solver: :class:`Status` (diffrax's ``RESULTS``: an enumeration of sentences that say
+what to do), raised as :class:`ConvergenceError` with ``throw=True``, recorded with ``throw=False``."""
 
 from __future__ import annotations
 
+import enum
 import math
 from typing import Any
 
-__all__ = ["ParameterError", "ConvergenceError", "check_real", "check_choice"]
+__all__ = ["ParameterError", "ConvergenceError", "Status", "check_real", "check_choice"]
 
 
 class ParameterError(ValueError):
     """A parameter is not a finite number in its valid range, or an option is unknown."""
 
 
+class Status(enum.Enum):
+    """Outcome of one solve or one continuation point; ``message`` says what happened and what to try."""
+
+    SUCCESS = "converged to the tolerance"
+    MAX_ITERATIONS = "Newton's method did not converge in the allowed iterations; try a closer initial guess "                      "(a smaller continuation step) or raise max_iter"
+    DIVERGED = "Newton's method diverged or stalled; try a smaller continuation step or a closer initial guess"
+    TOLERANCE_NOT_MET = "the result misses its tolerance (residual, first-integral drift or error estimate); "                         "try a finer mesh, another method or a looser tol"
+    SINGULAR = "the linear system is singular (a fold or branch point without a pseudo-arclength "                "parametrisation?); try palc() instead of natural continuation"
+    STEP_TOO_SMALL = "the continuation step fell below ds_min; the branch may end here or turn sharply: "                      "try a smaller ds_min or start again from the last point"
+    MAX_STEPS = "the continuation stopped after max_steps points; raise max_steps to go further"
+    OUT_OF_RANGE = "the continuation left the parameter range it was given"
+    NOT_COMPUTED = "not computed: an earlier failure left no neighbour to predict this point from"
+
+    @property
+    def message(self) -> str:
+        return self.value
+
+    @property
+    def ok(self) -> bool:
+        return self is Status.SUCCESS
+
+
 class ConvergenceError(RuntimeError):
-    """A solver could not meet its tolerance; the message says what failed and what to try."""
+    """A solver could not meet its tolerance; the message says what failed and what to try.
+
+    ``status`` is the :class:`Status` of the failure (``TOLERANCE_NOT_MET`` unless the solver says more)."""
+
+    def __init__(self, message: str, status: Status = Status.TOLERANCE_NOT_MET) -> None:
+        super().__init__(message)
+        self.status = status
 
 
 def check_real(

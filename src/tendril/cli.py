@@ -7,8 +7,8 @@ import importlib
 import re
 import sys
 
-from . import __version__
 from ._validate import ConvergenceError, ParameterError
+from ._version import __version__
 
 DESCRIPTION = ("Static Kirchhoff rods with intrinsic curvature: helices, perversions, spring laws, "
                "self-contact, normal forms, figures and 3-D exports (scaled units: length 1/K, force EI1 K^2). "

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .._validate import ParameterError
-from ..rod import CrossSection, Rod
+from ..model.rod import CrossSection, Rod
 
 __all__ = ["add_rod_options", "add_material_options", "add_tension_options", "tension_choice", "rod_from_args",
            "emit", "to_jsonable"]

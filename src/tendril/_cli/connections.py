@@ -6,9 +6,9 @@ import argparse
 import json
 import sys
 
-from .. import __version__
-from ..connections import KINDS, find_connections
-from ..helices import asymptotic_helix
+from .._version import __version__
+from ..helices.equilibria import asymptotic_helix
+from ..orbits.connections import KINDS, find_connections
 from .common import add_rod_options, add_tension_options, rod_from_args, tension_choice, to_jsonable
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from .. import contact
 from .._validate import ParameterError
+from ..helices import contact
 from .common import add_material_options, add_rod_options, emit, rod_from_args
 
 

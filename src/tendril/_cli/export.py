@@ -8,12 +8,13 @@ from pathlib import Path
 import numpy as np
 
 from .._validate import ParameterError, check_real
-from ..export import FORMATS, export_obj, export_stl, export_vtp
-from ..frame import HelixOrbit, rod_shape
-from ..mesh import tube_mesh
-from ..orbit import RodOrbit
-from ..rod import Rod
-from ..rod_contact import max_diameter
+from ..geometry.export import FORMATS, export_obj, export_stl, export_vtp
+from ..geometry.frame import rod_shape
+from ..geometry.mesh import tube_mesh
+from ..geometry.thickness import max_diameter
+from ..model.rod import Rod
+from ..orbits.base import RodOrbit
+from ..orbits.helix import HelixOrbit
 from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice
 
 
@@ -44,7 +45,7 @@ def _orbit(rod: Rod, args: argparse.Namespace) -> RodOrbit:
     if args.helix:
         return HelixOrbit(rod, **tension_choice(args, rod))
     try:
-        from ..perversion import solve_perversion
+        from ..orbits.perversion import solve_perversion
     except ImportError:
         raise ParameterError("the perversion solver (tendril.perversion) is not available in this "
                              "installation; use --helix to export the asymptotic helix") from None

@@ -9,8 +9,8 @@ import time
 import numpy as np
 
 from .._validate import ParameterError, check_real
-from ..family import PARAMETERS, perversion_family
-from ..perversion import METHODS
+from ..orbits.family import PARAMETERS, perversion_family
+from ..orbits.perversion import METHODS
 from .common import add_rod_options, emit, rod_from_args
 
 

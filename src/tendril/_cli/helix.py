@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..helices import T_star, asymptotic_helix
+from ..helices.equilibria import T_star, asymptotic_helix
 from .common import (
     add_material_options,
     add_rod_options,

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from .. import _normal_form_generated as gen
 from .._validate import ParameterError
-from ..normal_form import approximate_perversion, normal_form_coefficients
-from ..zeta3 import PSI_TILDE_MIN, heteroclinic_level
+from ..normal_forms import _generated as gen
+from ..normal_forms.reduction import approximate_perversion, normal_form_coefficients
+from ..normal_forms.zeta3 import PSI_TILDE_MIN, heteroclinic_level
 from .common import add_rod_options, emit, rod_from_args
 
 
@@ -72,7 +72,7 @@ def _latex(args: argparse.Namespace) -> int:
     if args.order < 2:
         raise ParameterError(f"--order = {args.order} is out of range; valid: >= 2")
     try:
-        from .. import symbolic
+        from ..normal_forms import symbolic
     except ImportError as e:
         raise ParameterError(f"--latex needs SymPy ({e}); install tendril[symbolic]") from None
     rows = {}

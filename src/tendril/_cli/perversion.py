@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
 from .._io import write_text_atomic
 from .._validate import ParameterError, check_real
-from ..perversion import METHODS, Perversion, solve_perversion
+from .._version import __version__
+from ..orbits.perversion import METHODS, Perversion, solve_perversion
 from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice, to_jsonable
 
 #: Largest number of written orbit points.
@@ -94,7 +94,7 @@ def write_files(pv: Perversion, out: Path, half_length: float, ds: float) -> lis
     orbit = np.column_stack([s, X, np.hypot(X[:, 3], X[:, 4])])
     paths = [write_text_atomic(out / "perversion_orbit.csv", _csv(ORBIT_COLUMNS, orbit))]
     try:
-        from ..frame import rod_shape
+        from ..geometry.frame import rod_shape
     except ImportError:
         print("tendril perversion: note: centerline not written (tendril.frame is not available)", file=sys.stderr)
     else:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from .. import springs
 from .._validate import ParameterError, check_real
+from ..helices import springs
 from .common import add_material_options, add_rod_options, emit, rod_from_args
 
 

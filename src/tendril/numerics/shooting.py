@@ -31,10 +31,10 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from . import _kernels as kn
-from ._validate import ConvergenceError
-from .helices import Helix
-from .rod import Rod
+from .._validate import ConvergenceError
+from ..helices.equilibria import Helix
+from ..model.rod import Rod
+from . import kernels as kn
 
 __all__ = ["START_DISTANCE", "Subspaces", "fixed_point_subspaces", "level_set_deviation",
            "level_set_gradient", "Chart", "make_chart", "Trajectory", "integrate", "Shot", "shoot",

@@ -30,19 +30,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import __version__
-from ._io import atomic_path, write_text_atomic
-from ._validate import ParameterError
-from .contact import ContactLimit, critical_diameter, optimal_helix, self_contact_limit
-from .helices import T_star, asymptotic_helix, tension_of_kappa
-from .orbit import RodOrbit
-from .rod import Rod
-from .springs import (
+from .._io import atomic_path, write_text_atomic
+from .._validate import ParameterError
+from .._version import __version__
+from ..helices.contact import ContactLimit, critical_diameter, optimal_helix, self_contact_limit
+from ..helices.equilibria import T_star, asymptotic_helix, tension_of_kappa
+from ..helices.springs import (
     helical_hooke_constant,
     helical_rest_fraction,
     helical_spring_tension,
     perversion_spring_fraction,
 )
+from ..model.rod import Rod
+from ..orbits.base import RodOrbit
 
 __all__ = ["FigureUnavailable", "FigureData", "FigureResult", "FIGURES", "make_figures"] + [
     f"figure_{n}" for n in (1, 2, 8, 9, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22)]
@@ -562,7 +562,7 @@ def figure_1(*, quick: bool = False) -> tuple[Any, FigureData]:
     rod at T_c = K^2/Gamma, and perversions at mu = -0.1 (T = 1.112) and T = 0.5; right-handed
     parts red, left-handed blue (K = 1, Lambda = 1, Gamma = 3/4, D = 0.4)."""
     pv = _need("perversion", ["solve_perversion"], 1)
-    from .frame import rod_shape
+    from ..geometry.frame import rod_shape
 
     rod = PAPER_ROD
     S = 36.0
@@ -597,9 +597,9 @@ def figure_2(*, quick: bool = False) -> tuple[Any, FigureData]:
     T = 0.3 drawn with 90 % of the largest diameter that does not touch itself
     (:func:`tendril.rod_contact.max_diameter`), K = 1, Lambda = 1, Gamma = 3/4."""
     pv = _need("perversion", ["solve_perversion"], 2)
-    from .frame import rod_shape
+    from ..geometry.frame import rod_shape
+    from ..geometry.thickness import max_diameter
     from .plotting import finish_rod_axes, plot_rods
-    from .rod_contact import max_diameter
 
     rod = PAPER_ROD
     T = 0.3
@@ -689,7 +689,7 @@ def figure_22(*, quick: bool = False) -> tuple[Any, FigureData]:
     """Fig. 22: perversions of the family for several tensions drawn as rods of equal arclength
     (K = 1, Lambda = 1, Gamma = 3/4, D = 0.4); right-handed parts red, left-handed blue."""
     pv = _need("perversion", ["solve_perversion"], 22)
-    from .frame import rod_shape
+    from ..geometry.frame import rod_shape
 
     rod = PAPER_ROD
     kappas = (0.2, 0.5, 0.8) if quick else (0.15, 0.3, 0.45, 0.6, 0.75, 0.9)
@@ -807,7 +807,7 @@ def figure_16(*, quick: bool = False) -> tuple[Any, FigureData]:
     """Fig. 16: the filaments of the normal-form orbits of Fig. 15 (K = 2, Lambda = 1,
     Gamma = 3/4; mu = -0.1, -0.05, -0.01), drawn over the same arclength window, D = 0.25 L."""
     nf = _need("normal_form", ["approximate_perversion"], 16)
-    from .frame import rod_shape
+    from ..geometry.frame import rod_shape
 
     rod = NF_ROD
     S, D = 24.0, 0.25
@@ -889,7 +889,7 @@ NF6_MU = -0.1  # mu of Figs. 18-19, on the paper's rod K = 1, Lambda = 1, Gamma 
 
 
 def _psi_tilde(rod: Rod, mu: float) -> float:
-    from .normal_form import normal_form_coefficients
+    from ..normal_forms.reduction import normal_form_coefficients
 
     return float(normal_form_coefficients(rod).psi_tilde(mu))
 
@@ -962,7 +962,7 @@ def figure_19(*, quick: bool = False) -> tuple[Any, FigureData]:
     the ellipse (50) dashed and their end helices (same handedness at both ends: not
     perversions); (b) their filaments, D = 0.4 L."""
     z3 = _need("zeta3", ["homoclinic_pair"], 19)
-    from .frame import rod_shape
+    from ..geometry.frame import rod_shape
     from .plotting import ellipse_points, finish_rod_axes, label_3d, plot_rods
 
     rod = PAPER_ROD
@@ -1063,7 +1063,7 @@ def perversion_picture(orbit: RodOrbit, out_dir: str | Path, *, stem: str = "per
     atomically into ``out_dir`` and returns their paths."""
     import matplotlib
 
-    from .frame import rod_shape
+    from ..geometry.frame import rod_shape
     from .plotting import PAPER_RC, finish_rod_axes, plot_ellipse, plot_rods
 
     h = orbit.helix

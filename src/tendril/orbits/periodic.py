@@ -38,14 +38,15 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _kernels as kn
-from ._validate import ConvergenceError, check_choice, check_real
+from .._validate import ConvergenceError, check_choice, check_real
+from ..helices.equilibria import Helix, asymptotic_helix
+from ..model.kirchhoff import R1R2, R2, first_integrals
+from ..model.rod import Rod, check_rod
+from ..model.solution import arclength
+from ..numerics import kernels as kn
+from ..numerics.shooting import integrate
+from .base import RodOrbit
 from .connections import DENSE_STEP, _Dense
-from .helices import Helix, asymptotic_helix
-from .kirchhoff import R1R2, R2, first_integrals
-from .orbit import RodOrbit, arclength
-from .rod import Rod, check_rod
-from .shooting import integrate
 
 __all__ = ["FIXES", "PeriodicChain", "ChainDiagnostics", "ChainBranch", "periodic_chain", "periodic_chains",
            "chain_branch"]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ._validate import ParameterError, check_choice, check_real
+from .._validate import ParameterError, check_choice, check_real
 
 __all__ = ["Rod", "Scales", "CrossSection", "check_rod"]
 

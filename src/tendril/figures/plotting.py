@@ -19,17 +19,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import ParameterError, check_real
-from .contact import XI_C, ContactLimit, contact_curve, optimal_helix
-from .helices import Helix
-from .orbit import RodOrbit
-from .rod import Rod
+from .._validate import ParameterError, check_real
+from ..helices.contact import XI_C, ContactLimit, contact_curve, optimal_helix
+from ..helices.equilibria import Helix
+from ..model.rod import Rod
+from ..orbits.base import RodOrbit
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-    from .frame import Shape
-    from .mesh import TubeMesh
+    from ..geometry.frame import Shape
+    from ..geometry.mesh import TubeMesh
 
 __all__ = [
     "RIGHT_COLOR", "LEFT_COLOR", "NEUTRAL_COLOR", "PAPER_RC", "paper_style", "ellipse_points", "plot_ellipse",
@@ -251,7 +251,7 @@ def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes | None = None, *,
     from matplotlib.colors import to_rgb
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from .mesh import tube_mesh
+    from ..geometry.mesh import tube_mesh
 
     check_real("diameter", diameter, lo=0.0)
     ax = _axes(ax, "3d")

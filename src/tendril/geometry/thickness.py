@@ -33,9 +33,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from ._validate import ConvergenceError, ParameterError, check_real
+from .._validate import ConvergenceError, ParameterError, check_real
+from ..model.solution import RodSolution
 from .frame import Shape, default_half_length, rod_shape
-from .orbit import RodOrbit
 
 __all__ = ["Contact", "Thickness", "SelfIntersection", "double_critical_pairs", "max_diameter",
            "first_self_intersection"]
@@ -92,13 +92,13 @@ class SelfIntersection:
     distance: float
 
 
-def max_diameter(orbit: RodOrbit, s_range: tuple[float, float] | None = None, *, ds: float = 0.05,
+def max_diameter(orbit: RodSolution, s_range: tuple[float, float] | None = None, *, ds: float = 0.05,
                  turns: float = 3.0, search_factor: float = 1.25) -> Thickness:
     """Largest diameter D of a rod around the centerline of ``orbit`` that does not overlap itself.
 
     Parameters
     ----------
-    orbit : a :class:`tendril.RodOrbit` (a perversion, a :class:`tendril.frame.HelixOrbit`, ...).
+    orbit : a :class:`tendril.model.solution.RodSolution` (a perversion, a :class:`tendril.frame.HelixOrbit`, ...).
     s_range : arclength window (s_min, s_max); default [-S, S] with S half the orbit's width plus
         ``turns`` turns of the asymptotic helix (:func:`tendril.frame.default_half_length`).
     ds : grid spacing of the search (refinement is continuous).
@@ -122,7 +122,7 @@ def max_diameter(orbit: RodOrbit, s_range: tuple[float, float] | None = None, *,
                      contacts=tuple(contacts), search_radius=min(r, hi - lo), s_range=(lo, hi), ds=ds)
 
 
-def first_self_intersection(orbit: RodOrbit, s_range: tuple[float, float] | None = None, *,
+def first_self_intersection(orbit: RodSolution, s_range: tuple[float, float] | None = None, *,
                             ds: float = 0.05, turns: float = 3.0, tol: float = 1e-7) -> SelfIntersection | None:
     """Where the centerline of ``orbit`` passes through itself, or None if it does not in the window.
 
@@ -226,7 +226,7 @@ def _refine(shape: Shape, s1: float, s2: float, min_sep: float) -> Contact | Non
     return Contact(distance=dist, s1=float(u[a]), s2=float(u[b]), x1=X[a].copy(), x2=X[b].copy(), residual=res)
 
 
-def _shape_on(orbit: RodOrbit, s_range: tuple[float, float] | None, ds: float,
+def _shape_on(orbit: RodSolution, s_range: tuple[float, float] | None, ds: float,
               turns: float) -> tuple[Shape, float, float, float]:
     ds = check_real("ds", ds, lo=0.0, hi=1.0, hi_closed=True)
     if s_range is None:
@@ -243,7 +243,7 @@ def _shape_on(orbit: RodOrbit, s_range: tuple[float, float] | None, ds: float,
     return rod_shape(orbit, grid, max_step=min(ds, 0.05)), lo, hi, float(grid[1] - grid[0])
 
 
-def _max_curvature(orbit: RodOrbit, shape: Shape, lo: float, hi: float, ds: float) -> tuple[float, float]:
+def _max_curvature(orbit: RodSolution, shape: Shape, lo: float, hi: float, ds: float) -> tuple[float, float]:
     """Largest curvature on the window: grid maximum refined by a bounded scalar search."""
     k = shape.curvature
     i = int(np.argmax(k))
@@ -262,4 +262,4 @@ def _turn_length(shape: Shape) -> float:
     orbit = shape.orbit
     if orbit is None:
         return float(shape.s[-1] - shape.s[0])
-    return 2.0 * math.pi / orbit.helix.wavenumber
+    return orbit.turn_length

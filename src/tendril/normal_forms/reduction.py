@@ -2,7 +2,7 @@
 perversions they give near the critical tension K^2/Gamma (sections 5.1-5.2).
 
 The coefficients are plain NumPy functions generated from the SymPy derivation
-(:mod:`tendril.symbolic`, committed as ``_normal_form_generated``); this module never imports
+(:mod:`tendril.normal_forms.symbolic`, committed as ``_generated``); this module never imports
 SymPy.  An approximate perversion is the heteroclinic orbit of the reduced system, mapped back to
 the Kirchhoff variables as in NUMERICS.md ("Normal form back to physical variables"):
 
@@ -29,12 +29,13 @@ from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from . import _normal_form_generated as _gen
-from ._validate import ConvergenceError, ParameterError, check_choice, check_real
-from .helices import Helix, asymptotic_helix
-from .kirchhoff import first_integrals, rhs
-from .orbit import RodOrbit, arclength
-from .rod import Rod, check_rod
+from .._validate import ConvergenceError, ParameterError, check_choice, check_real
+from ..helices.equilibria import Helix, asymptotic_helix
+from ..model.kirchhoff import first_integrals, rhs
+from ..model.rod import Rod, check_rod
+from ..model.solution import arclength
+from ..orbits.base import RodOrbit
+from . import _generated as _gen
 
 __all__ = ["NormalFormCoefficients", "normal_form_coefficients", "ApproximatePerversion",
            "NormalFormDiagnostics", "approximate_perversion", "ConvergenceStudy", "convergence_study",
@@ -165,7 +166,6 @@ class ApproximatePerversion(RodOrbit):
     def __init__(self, rod: Rod, mu: float, method: str, order: int) -> None:
         self.rod = rod
         self.helix: Helix = asymptotic_helix(rod, mu=mu)
-        self.tension = self.helix.tension
         self.mu = mu
         self.method = method
         self.order = order
@@ -421,7 +421,7 @@ def convergence_study(rod: Rod, mus: ArrayLike | None = None, *, order: int = 3,
     if profile is not False:
         if solver is None:
             try:
-                from .perversion import solve_perversion
+                from ..orbits.perversion import solve_perversion
             except ImportError as e:
                 if profile is True:
                     raise ParameterError(f"profile=True needs tendril.perversion ({e}); pass solver=") from None

@@ -23,18 +23,18 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._io import atomic_path
-from ._validate import ParameterError, check_real
+from .._io import atomic_path
+from .._validate import ParameterError, check_real
+from ..model.solution import RodSolution
 from .frame import Shape
 from .mesh import TubeMesh, shape_of, tube_mesh
-from .orbit import RodOrbit
 
 __all__ = ["export_vtp", "export_obj", "export_stl", "FORMATS"]
 
 FORMATS = ("vtp", "obj", "stl")
 
 
-def export_vtp(source: RodOrbit | Shape, path: str | os.PathLike, *, diameter: float,
+def export_vtp(source: RodSolution | Shape, path: str | os.PathLike, *, diameter: float,
                s: ArrayLike | None = None, points_per_length: float = 20.0) -> Path:
     """Write the centerline of ``source`` as a VTK PolyData polyline (.vtp); returns the path.
 
@@ -76,7 +76,7 @@ def export_vtp(source: RodOrbit | Shape, path: str | os.PathLike, *, diameter: f
     return Path(path)
 
 
-def export_obj(source: RodOrbit | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
+def export_obj(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
                **mesh_options) -> Path:
     """Write the tube mesh of ``source`` as Wavefront OBJ with vertex normals; returns the path.
 
@@ -92,7 +92,7 @@ def export_obj(source: RodOrbit | Shape | TubeMesh, path: str | os.PathLike, *, 
     return Path(path)
 
 
-def export_stl(source: RodOrbit | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
+def export_stl(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
                **mesh_options) -> Path:
     """Write the tube mesh of ``source`` as binary STL; returns the path (arguments as
     :func:`export_obj`)."""
@@ -103,7 +103,7 @@ def export_stl(source: RodOrbit | Shape | TubeMesh, path: str | os.PathLike, *, 
     return Path(path)
 
 
-def _mesh(source: RodOrbit | Shape | TubeMesh, diameter: float | None, options: dict) -> TubeMesh:
+def _mesh(source: RodSolution | Shape | TubeMesh, diameter: float | None, options: dict) -> TubeMesh:
     if isinstance(source, TubeMesh):
         if diameter is not None or options:
             raise ParameterError("a TubeMesh is written as it is; give diameter and mesh options only "
@@ -128,7 +128,7 @@ def _field_data(shape: Shape, D: float) -> dict[str, float]:
     orbit = shape.orbit
     if orbit is not None:
         rod = orbit.rod
-        fd.update(K=rod.K, Lambda=rod.Lambda, Gamma=rod.Gamma, tension=orbit.helix.tension)
+        fd.update(K=rod.K, Lambda=rod.Lambda, Gamma=rod.Gamma, tension=orbit.tension)
     return fd
 
 

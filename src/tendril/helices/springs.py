@@ -21,9 +21,9 @@ import math
 
 from scipy.optimize import brentq
 
-from ._validate import ParameterError, check_real
-from .helices import asymptotic_helix
-from .rod import Rod, check_rod
+from .._validate import ParameterError, check_real
+from ..model.rod import Rod, check_rod
+from .equilibria import asymptotic_helix
 
 __all__ = [
     "perversion_spring_tension", "perversion_spring_extension", "perversion_spring_fraction",

@@ -34,13 +34,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import ParameterError, check_choice, check_real
-from .helices import Helix, asymptotic_helix
-from .kirchhoff import moment, rhs
-from .orbit import RodOrbit, arclength
-from .rod import Rod
+from .._validate import ParameterError, check_real
+from ..model.kirchhoff import moment, rhs
+from ..model.rod import Rod
+from ..model.solution import RodSolution
 
-__all__ = ["HelixOrbit", "Shape", "rod_shape", "default_half_length", "arclength_grid"]
+__all__ = ["Shape", "rod_shape", "default_half_length", "arclength_grid"]
 
 _GAUSS3 = (0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) / 10.0)  # Gauss-Legendre nodes
 
@@ -57,31 +56,6 @@ _DIFF5 = (_diff_weights(0.0), _diff_weights(1.0))
 DEFAULT_MAX_STEP = 0.05
 #: Largest number of integration steps of one :func:`rod_shape` (memory: ~0.5 kB a step).
 MAX_STEPS = 4e6
-
-
-class HelixOrbit(RodOrbit):
-    """The constant orbit X(s) = X+ (or X-): an asymptotic helix of a perversion (section 3.2).
-
-    Give one of ``tension``, ``kappa``, ``mu`` as for :func:`tendril.asymptotic_helix`;
-    ``handedness`` 'right' gives X+ (torsion +tau), 'left' gives X- (eq. (145)).
-    """
-
-    def __init__(self, rod: Rod, tension: float | None = None, *, kappa: float | None = None,
-                 mu: float | None = None, handedness: str = "right") -> None:
-        check_choice("handedness", handedness, ("right", "left"))
-        self.rod = rod
-        self.helix: Helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)
-        self.tension = self.helix.tension
-        self.handedness = handedness
-        self.state = self.helix.state if handedness == "right" else self.helix.state_minus
-        self.width = 0.0
-
-    def evaluate(self, s: ArrayLike) -> NDArray:
-        s = arclength(s)
-        return np.broadcast_to(self.state, s.shape + (6,)).copy()
-
-    def __repr__(self) -> str:
-        return f"HelixOrbit(tension={self.tension:.12g}, handedness={self.handedness!r}, rod={self.rod})"
 
 
 @dataclass(frozen=True)
@@ -124,7 +98,7 @@ class Shape:
     max_step: float
     n_steps: int
     placed: bool = True
-    orbit: RodOrbit | None = field(default=None, compare=False, repr=False)
+    orbit: RodSolution | None = field(default=None, compare=False, repr=False)
 
     @property
     def tangent(self) -> NDArray:
@@ -183,15 +157,14 @@ class Shape:
         return rod_shape(self.orbit, s, max_step=self.max_step, place=self.placed)
 
 
-def default_half_length(orbit: RodOrbit, turns: float = 3.0) -> float:
+def default_half_length(orbit: RodSolution, turns: float = 3.0) -> float:
     """Half-length S of a window [-S, S] that holds the orbit's core (half its ``width``, 0 for
     a helix) plus ``turns`` turns of the asymptotic helix (turn arclength 2 pi/lambda, (37))."""
     turns = check_real("turns", turns, lo=0.0)
-    lam = orbit.helix.wavenumber
-    return 0.5 * float(getattr(orbit, "width", 0.0)) + turns * 2.0 * math.pi / lam
+    return orbit.core_half_length + turns * orbit.turn_length
 
 
-def arclength_grid(orbit: RodOrbit, *, half_length: float | None = None, ds: float = 0.05,
+def arclength_grid(orbit: RodSolution, *, half_length: float | None = None, ds: float = 0.05,
                    turns: float = 3.0) -> NDArray:
     """Uniform grid on [-S, S] with spacing at most ``ds``, S = ``half_length`` or
     :func:`default_half_length` (core plus ``turns`` helix turns)."""
@@ -201,12 +174,12 @@ def arclength_grid(orbit: RodOrbit, *, half_length: float | None = None, ds: flo
     return np.linspace(-S, S, n + 1)
 
 
-def rod_shape(orbit: RodOrbit, s: ArrayLike, *, max_step: float = DEFAULT_MAX_STEP, place: bool = True) -> Shape:
+def rod_shape(orbit: RodSolution, s: ArrayLike, *, max_step: float = DEFAULT_MAX_STEP, place: bool = True) -> Shape:
     """Directors and centerline of ``orbit`` at the arclengths ``s``, placed on the helix axis.
 
     Parameters
     ----------
-    orbit : a :class:`tendril.RodOrbit` (a perversion, a :class:`HelixOrbit`, ...).
+    orbit : a :class:`tendril.model.solution.RodSolution` (a perversion, a :class:`HelixOrbit`, ...).
     s : increasing arclengths (a scalar or 1-D array; negative values allowed).
     max_step : largest integration step; the grid between requested points is refined to it.
         The method is sixth order: halving it divides the frame and position errors by ~64
@@ -287,7 +260,7 @@ def _outward_grid(targets: NDArray, h: float) -> tuple[NDArray, NDArray]:
     return np.concatenate([[0.0], grid]), ends
 
 
-def _integrate(orbit: RodOrbit, g: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+def _integrate(orbit: RodSolution, g: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """Quaternions, positions and states at the grid ``g`` (g[0] = 0, monotone), from d_i(0) = e_i,
     x(0) = 0."""
     X = _evaluate(orbit, g)
@@ -333,7 +306,7 @@ def _magnus6(k: NDArray, h: NDArray) -> NDArray:
     return -om
 
 
-def _evaluate(orbit: RodOrbit, s: NDArray) -> NDArray:
+def _evaluate(orbit: RodSolution, s: NDArray) -> NDArray:
     X = np.asarray(orbit.evaluate(s), dtype=float)
     if X.shape != s.shape + (6,):
         raise ParameterError(f"orbit.evaluate returned shape {X.shape} for {s.size} arclengths; expected {(s.size, 6)}")

@@ -19,9 +19,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from ._validate import ParameterError, check_real
-from .helices import _newton_bracketed, tension_of_kappa
-from .rod import Rod, check_rod
+from .._validate import ParameterError, check_real
+from ..model.rod import Rod, check_rod
+from .equilibria import _newton_bracketed, tension_of_kappa
 
 __all__ = ["XI_C", "contact_curve", "turn_contact_distance", "is_admissible", "OptimalHelix",
            "optimal_helix", "critical_diameter", "ContactLimit", "self_contact_limit"]

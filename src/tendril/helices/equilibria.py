@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._validate import ParameterError, check_real
-from .rod import Rod, check_rod
+from .._validate import ParameterError, check_real
+from ..model.rod import Rod, check_rod
 
 __all__ = ["Helix", "helix_state", "asymptotic_helix", "T_star", "kappa_of_tension",
            "tension_of_kappa", "spectrum_coefficients"]

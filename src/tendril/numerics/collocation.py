@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _kernels as kn
-from ._validate import ConvergenceError
-from .rod import Rod
+from .._validate import ConvergenceError
+from ..model.rod import Rod
+from . import kernels as kn
 from .shooting import Subspaces, level_set_deviation, level_set_gradient
 
 __all__ = ["BVPSolution", "solve_half_orbit", "collocate_half_orbit", "mesh_step", "MESH_STEP", "FAST_STEP"]

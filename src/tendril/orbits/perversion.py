@@ -30,15 +30,15 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _kernels as kn
-from . import shooting as _shooting
-from ._validate import ConvergenceError, check_choice, check_real
-from .collocation import collocate_half_orbit, mesh_step
-from .helices import Helix, T_star, asymptotic_helix, kappa_of_tension
-from .kirchhoff import R1
-from .orbit import RodOrbit, arclength
-from .rod import Rod, check_rod
-from .shooting import (
+from .._validate import ConvergenceError, check_choice, check_real
+from ..helices.equilibria import Helix, T_star, asymptotic_helix, kappa_of_tension
+from ..model.kirchhoff import R1
+from ..model.rod import Rod, check_rod
+from ..model.solution import arclength
+from ..numerics import kernels as kn
+from ..numerics import shooting as _shooting
+from ..numerics.collocation import collocate_half_orbit, mesh_step
+from ..numerics.shooting import (
     SCRATCH_SCANS,
     Subspaces,
     amplification,
@@ -48,6 +48,7 @@ from .shooting import (
     shoot_from_scratch,
     solve_label,
 )
+from .base import RodOrbit
 
 __all__ = ["Perversion", "PerversionDiagnostics", "solve_perversion", "continue_perversion", "METHODS",
            "WIDTH_FRACTION"]

@@ -23,9 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import ParameterError, check_choice, check_real
+from .._validate import ParameterError, check_choice, check_real
+from ..model.solution import RodSolution
 from .frame import Shape, arclength_grid, rod_shape
-from .orbit import RodOrbit
 
 __all__ = ["TubeMesh", "tube_mesh", "shape_of"]
 
@@ -52,7 +52,7 @@ class TubeMesh:
     frame: str
 
 
-def shape_of(source: RodOrbit | Shape, *, s: ArrayLike | None = None,
+def shape_of(source: RodSolution | Shape, *, s: ArrayLike | None = None,
              rings_per_length: float | None = None) -> Shape:
     """The :class:`tendril.frame.Shape` to draw: ``source`` itself if it is a Shape and neither
     ``s`` nor ``rings_per_length`` is given; else ``source`` at the arclengths ``s``, or on a
@@ -68,15 +68,15 @@ def shape_of(source: RodOrbit | Shape, *, s: ArrayLike | None = None,
         rpl = check_real("rings_per_length", rings_per_length, lo=0.0)
         a, b = float(source.s[0]), float(source.s[-1])
         return source.resample(np.linspace(a, b, max(int(math.ceil((b - a) * rpl)), 1) + 1))
-    if not isinstance(source, RodOrbit):
-        raise ParameterError(f"source must be a RodOrbit or a Shape, got {type(source).__name__}")
+    if not isinstance(source, RodSolution):
+        raise ParameterError(f"source must be a RodSolution or a Shape, got {type(source).__name__}")
     if s is None:
         rpl = check_real("rings_per_length", 8.0 if rings_per_length is None else rings_per_length, lo=0.0)
         s = arclength_grid(source, ds=1.0 / rpl)
     return rod_shape(source, s)
 
 
-def tube_mesh(source: RodOrbit | Shape, diameter: float, *, s: ArrayLike | None = None,
+def tube_mesh(source: RodSolution | Shape, diameter: float, *, s: ArrayLike | None = None,
               rings_per_length: float | None = None, sides: int = 16, caps: bool = True,
               frame: str = "rmf") -> TubeMesh:
     """Tube of diameter ``diameter`` around the centerline of ``source``.

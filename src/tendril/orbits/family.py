@@ -20,12 +20,12 @@ from dataclasses import asdict, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from . import __version__
-from ._io import atomic_path
-from ._validate import ConvergenceError, ParameterError, check_choice, check_real
-from .helices import Helix, asymptotic_helix, tension_of_kappa
+from .._io import atomic_path
+from .._validate import ConvergenceError, ParameterError, check_choice, check_real
+from .._version import __version__
+from ..helices.equilibria import Helix, asymptotic_helix, tension_of_kappa
+from ..model.rod import Rod, check_rod
 from .perversion import METHODS, Perversion, continue_perversion
-from .rod import Rod, check_rod
 
 __all__ = ["Family", "perversion_family", "continue_family", "PARAMETERS", "TABLE_COLUMNS"]
 
@@ -108,7 +108,7 @@ class _Compact:
         self.diag = pv.diagnostics
 
     def rebuild(self) -> Perversion:
-        from .shooting import fixed_point_subspaces
+        from ..numerics.shooting import fixed_point_subspaces
 
         d = asdict(self.diag)
         return Perversion(self.rod, self.helix, fixed_point_subspaces(self.rod, self.helix), self.s, self.Y,

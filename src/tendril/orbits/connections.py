@@ -70,13 +70,13 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _kernels as kn
-from ._validate import ConvergenceError, ParameterError, check_choice, check_real
-from .helices import Helix, asymptotic_helix
-from .kirchhoff import R1, R2, jacobian, rhs
-from .orbit import RodOrbit, arclength
-from .rod import Rod, check_rod
-from .shooting import (
+from .._validate import ConvergenceError, ParameterError, check_choice, check_real
+from ..helices.equilibria import Helix, asymptotic_helix
+from ..model.kirchhoff import R1, R2, jacobian, rhs
+from ..model.rod import Rod, check_rod
+from ..model.solution import arclength
+from ..numerics import kernels as kn
+from ..numerics.shooting import (
     START_DISTANCE,
     Chart,
     Subspaces,
@@ -86,6 +86,7 @@ from .shooting import (
     level_set_deviation,
     make_chart,
 )
+from .base import RodOrbit
 
 __all__ = ["KINDS", "Connection", "ConnectionDiagnostics", "Candidate", "ConnectionScan", "find_connections",
            "scan_connections"]

@@ -28,13 +28,13 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
-from . import _normal_form_generated as _gen
-from ._validate import ConvergenceError, ParameterError, check_choice, check_real
-from .helices import asymptotic_helix
-from .kirchhoff import rhs as kirchhoff_rhs
-from .normal_form import _peval, normal_form_coefficients
-from .orbit import RodOrbit
-from .rod import Rod
+from .._validate import ConvergenceError, ParameterError, check_choice, check_real
+from ..helices.equilibria import asymptotic_helix
+from ..model.kirchhoff import rhs as kirchhoff_rhs
+from ..model.rod import Rod
+from ..orbits.base import RodOrbit
+from . import _generated as _gen
+from .reduction import _peval, normal_form_coefficients
 
 __all__ = ["rhs", "m_integrals", "level", "theta", "explicit_orbit", "fixed_points", "LevelSet",
            "classify_level", "heteroclinic_level", "Zeta3Orbit", "orbits_from", "periodic_orbit",

@@ -1,0 +1,67 @@
+"""The whole-line orbit with its asymptotic helix: the result base of perversions, connections,
+periodic chains and their normal-form approximations, with its 3-D shape reached through
+:mod:`tendril.geometry` (which reads any :class:`tendril.model.solution.RodSolution`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+from numpy.typing import ArrayLike, NDArray
+
+from ..geometry.frame import rod_shape
+from ..geometry.thickness import SelfIntersection, first_self_intersection
+from ..helices.equilibria import Helix
+from ..model.solution import RodSolution, arclength
+
+__all__ = ["RodOrbit", "arclength"]
+
+
+class RodOrbit(RodSolution):
+    """A solution X(s) of (22) on the whole line, asymptotic to ``helix`` (X+) as s -> -infinity.
+
+    Subclasses provide ``rod``, ``helix`` and :meth:`evaluate`, and where they have one the
+    ``width`` of the non-helical core and the half-length ``s_core`` of the computed part.
+    """
+
+    helix: Helix
+    #: arclength of the non-helical core (0 for a helix) and half-length of the computed part
+    width: float = 0.0
+    s_core: float = 0.0
+
+    @property
+    def tension(self) -> float:  # type: ignore[override]
+        return self.helix.tension
+
+    @property
+    def turn_length(self) -> float:
+        """Arclength of one turn of the asymptotic helix, 2 pi/lambda (37)."""
+        return 2.0 * math.pi / self.helix.wavenumber
+
+    @property
+    def core_half_length(self) -> float:
+        return 0.5 * float(self.width)
+
+    def centerline(self, s: ArrayLike) -> NDArray:
+        """Centerline x(s), shape (n, 3), asymptotic helix axis along e3 (see :mod:`tendril.geometry.frame`)."""
+        return rod_shape(self, s).x
+
+    def frame(self, s: ArrayLike) -> NDArray:
+        """Directors at ``s``: shape (n, 3, 3), row i is d_i in the fixed basis (e1, e2, e3)."""
+        return rod_shape(self, s).d
+
+    @functools.cached_property
+    def self_intersection(self) -> SelfIntersection | None:
+        """Where the centerline passes through itself, a :class:`tendril.geometry.thickness.SelfIntersection`
+        (arclengths s1, s2 and the point), searched over the computed core (``s_core``, if the orbit
+        has one) plus two helix turns each side; None if it does not.  Computed on first access."""
+        S = self.s_core + 2.0 * self.turn_length
+        return first_self_intersection(self, (-S, S))
+
+    @property
+    def self_intersecting(self) -> bool:
+        """Whether the centerline passes through itself (see :attr:`self_intersection`)."""
+        return self.self_intersection is not None
+
+
