@@ -30,7 +30,8 @@ from numpy.typing import NDArray
 from .._validate import ConvergenceError
 from ..model.rod import Rod
 from . import kernels as kn
-from .shooting import Subspaces, level_set_deviation, level_set_gradient
+from .manifold import Subspaces, level_set_deviation, level_set_gradient
+from .system import kernel_params
 
 __all__ = ["BVPSolution", "solve_half_orbit", "collocate_half_orbit", "mesh_step", "MESH_STEP", "FAST_STEP"]
 
@@ -65,10 +66,6 @@ class BVPSolution:
     error_estimate: float
 
 
-def _params(rod: Rod) -> NDArray:
-    return np.array([rod.K, rod.Lambda, rod.Gamma])
-
-
 def solve_half_orbit(rod: Rod, sub: Subspaces, s: NDArray, guess: Callable[[NDArray], NDArray], *,
                      tol: float, max_iter: int = 25) -> BVPSolution:
     """Newton's method for the collocation equations on the mesh ``s`` (increasing, s[-1] = 0)
@@ -80,7 +77,7 @@ def solve_half_orbit(rod: Rod, sub: Subspaces, s: NDArray, guess: Callable[[NDAr
     s = np.asarray(s, dtype=float)
     hs = np.diff(s)
     N, m = hs.size, kn.GAUSS_C.size
-    Xs, p = sub.Xs, _params(rod)
+    Xs, p = sub.Xs, kernel_params(rod)
     Y = np.ascontiguousarray(guess(s), dtype=float)
     stage_s = s[:-1, None] + kn.GAUSS_C[None, :] * hs[:, None]
     Kst = np.empty((N, m, 6))
@@ -142,7 +139,7 @@ def collocate_half_orbit(rod: Rod, sub: Subspaces, guess: Callable[[NDArray], ND
 def _cubic_hermite(rod: Rod, sub: Subspaces, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
     """Piecewise cubic Hermite interpolant of mesh values (with Y' = g(X+ + Y)), as a Newton guess."""
     dY = np.empty_like(Y)
-    p = _params(rod)
+    p = kernel_params(rod)
     for i in range(len(s)):
         kn.dev_rhs(Y[i], sub.Xs, p, 0, dY[i])
 

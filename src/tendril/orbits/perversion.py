@@ -48,6 +48,7 @@ from ..numerics.shooting import (
     shoot_from_scratch,
     solve_label,
 )
+from ..numerics.system import kernel_params
 from .base import RodOrbit
 
 __all__ = ["Perversion", "PerversionDiagnostics", "solve_perversion", "continue_perversion", "METHODS",
@@ -99,7 +100,7 @@ class Perversion(RodOrbit):
         self._sub = sub
         self._s = np.ascontiguousarray(s, dtype=float)
         self._Y = np.ascontiguousarray(Y, dtype=float)
-        self._coef = kn.hermite_coefficients(self._s, self._Y, helix.state, np.array([rod.K, rod.Lambda, rod.Gamma]))
+        self._coef = kn.hermite_coefficients(self._s, self._Y, helix.state, kernel_params(rod))
         self._xi = sub.Qu.T @ self._Y[0]
         X0 = helix.state + self._Y[-1]
         T = helix.tension

@@ -1,0 +1,220 @@
+"""The unstable subspace and manifold of a helix X+ (section 7, ERRATA 9, 31): oriented bases,
+the closed-form 2 x 2 linear flow, the Lyapunov chart and the start point of an orbit, and one
+reversible shot, compiled (see :mod:`._jit`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import jit
+from .integrator import EVENT_FOUND, dop853
+from .system import level_set2
+
+__all__ = ["fixed_point_bases", "expm2", "linear_flow", "flow_to_radius", "manifold_start", "shoot"]
+
+
+@jit
+def _normalize(v):
+    nrm = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2 + v[3] ** 2 + v[4] ** 2 + v[5] ** 2)
+    for i in range(6):
+        v[i] /= nrm
+
+
+@jit
+def _orthonormal_pair(u1, u2):
+    """Gram-Schmidt on two 6-vectors, in place: u1 normalised, u2 made orthogonal to it and
+    normalised; returns them as the columns of a (6, 2) array."""
+    _normalize(u1)
+    d = 0.0
+    for i in range(6):
+        d += u2[i] * u1[i]
+    for i in range(6):
+        u2[i] -= d * u1[i]
+    _normalize(u2)
+    out = np.empty((6, 2))
+    for i in range(6):
+        out[i, 0] = u1[i]
+        out[i, 1] = u2[i]
+    return out
+
+
+@jit
+def fixed_point_bases(Q, J, k, tau, K, G):
+    """(Qu, Au, Qc) of :class:`tendril.shooting.Subspaces` from the leading Schur vectors ``Q`` (6, 2)
+    of J = g'(X+) (any orthonormal basis of E^u): Qu oriented by the coordinate axes (first
+    vector along the projection of the kappa3 axis, second with positive F2 component),
+    Au = Qu^T J Qu, and Qc the orthonormalised tangent of the helix family (35)-(36) at curvature
+    ``k``, torsion ``tau`` (K, G = Gamma)."""
+    u1 = np.empty(6)
+    u2 = np.empty(6)
+    for i in range(6):
+        u1[i] = Q[i, 0] * Q[5, 0] + Q[i, 1] * Q[5, 1]
+        u2[i] = Q[i, 0] * Q[1, 0] + Q[i, 1] * Q[1, 1]
+    Qu = _orthonormal_pair(u1, u2)
+    Au = np.zeros((2, 2))
+    for a in range(2):
+        for b in range(2):
+            acc = 0.0
+            for i in range(6):
+                row = 0.0
+                for j in range(6):
+                    row += J[i, j] * Qu[j, b]
+                acc += Qu[i, a] * row
+            Au[a, b] = acc
+    g = K / k - 1.0 + G
+    dg = -K / (k * k)
+    c1 = np.zeros(6)
+    c2 = np.zeros(6)
+    c1[0], c1[2], c1[3] = tau * (g + k * dg), dg * tau * tau, 1.0
+    c2[0], c2[2], c2[5] = g * k, 2.0 * g * tau, 1.0
+    return Qu, Au, _orthonormal_pair(c1, c2)
+
+
+@jit
+def expm2(A, t, E):
+    """E = exp(A t) for a real 2 x 2 matrix A (closed form: A = a I + B with B^2 = d I)."""
+    a = 0.5 * (A[0, 0] + A[1, 1])
+    b00, b01, b10, b11 = A[0, 0] - a, A[0, 1], A[1, 0], A[1, 1] - a
+    d = b00 * b00 + b01 * b10
+    x = d * t * t
+    if abs(x) < 1e-6:
+        e = math.exp(a * t)
+        C = e * (1.0 + 0.5 * x + x * x / 24.0)
+        S = e * t * (1.0 + x / 6.0 + x * x / 120.0)
+    elif d > 0:  # e^{at} cosh(qt) and e^{at} sinh(qt)/q without overflow for large |t|
+        q = math.sqrt(d) if t < 0 else -math.sqrt(d)
+        em = math.exp((a - q) * t)
+        g = math.expm1(2.0 * q * t)
+        C = em * (1.0 + 0.5 * g)
+        S = em * g / (2.0 * q)
+    else:
+        q = math.sqrt(-d)
+        e = math.exp(a * t)
+        C = e * math.cos(q * t)
+        S = e * math.sin(q * t) / q
+    E[0, 0] = C + S * b00
+    E[0, 1] = S * b01
+    E[1, 0] = S * b10
+    E[1, 1] = C + S * b11
+
+
+@jit
+def linear_flow(A, xi, t):
+    """exp(A t_k) xi for an array t, shape (n, 2): the linear tails of a connection."""
+    out = np.empty((t.shape[0], 2))
+    E = np.empty((2, 2))
+    for k in range(t.shape[0]):
+        expm2(A, t[k], E)
+        out[k, 0] = E[0, 0] * xi[0] + E[0, 1] * xi[1]
+        out[k, 1] = E[1, 0] * xi[0] + E[1, 1] * xi[1]
+    return out
+
+
+@jit
+def flow_to_radius(Au, LT, xi, radius, t0):
+    """Time t with |L^T exp(Au t) xi| = radius for the linear flow xi' = Au xi, whose Lyapunov norm
+    |L^T xi| (M = L L^T, Au^T M + M Au = 2 I) grows monotonically: d ln|L^T xi|/dt = |xi|^2/|L^T xi|^2.
+    Newton's method from t0; returns (t, exp(Au t) xi)."""
+    E = np.empty((2, 2))
+    t = t0
+    x0 = x1 = 0.0
+    for _ in range(100):
+        expm2(Au, t, E)
+        x0 = E[0, 0] * xi[0] + E[0, 1] * xi[1]
+        x1 = E[1, 0] * xi[0] + E[1, 1] * xi[1]
+        z0 = LT[0, 0] * x0 + LT[0, 1] * x1
+        z1 = LT[1, 0] * x0 + LT[1, 1] * x1
+        zz = z0 * z0 + z1 * z1
+        dt = (math.log(radius) - 0.5 * math.log(zz)) * zz / (x0 * x0 + x1 * x1)
+        t += dt
+        if abs(dt) <= 1e-14 * max(1.0, abs(t)):
+            break
+    expm2(Au, t, E)
+    return t, E[0, 0] * xi[0] + E[0, 1] * xi[1], E[1, 0] * xi[0] + E[1, 1] * xi[1]
+
+
+@jit
+def manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0):
+    """Start point on W^u(X+) of the orbit ``label`` (tendril.shooting.Chart) at distance <= eps,
+    corrected along the centre directions ``Qc`` onto the level set I1 = I1(X+), I2 = I2(X+);
+    writes Y0 to W0[:6] and dY0/dlabel (transverse to the flow) to W0[6:12]."""
+    c, s_ = math.cos(label), math.sin(label)
+    xi = np.empty(2)
+    xi[0] = LinvT[0, 0] * c + LinvT[0, 1] * s_
+    xi[1] = LinvT[1, 0] * c + LinvT[1, 1] * s_
+    # radius in the Lyapunov norm that keeps |xi| <= eps: |xi| <= |L^T xi| |L^-T|
+    nrm = math.sqrt(LinvT[0, 0] ** 2 + LinvT[0, 1] ** 2 + LinvT[1, 0] ** 2 + LinvT[1, 1] ** 2)
+    t, e0, e1 = flow_to_radius(Au, LT, xi, eps / nrm, math.log(eps / nrm) / (0.5 * (Au[0, 0] + Au[1, 1])))
+    E = np.empty((2, 2))
+    expm2(Au, t, E)
+    dx0 = -LinvT[0, 0] * s_ + LinvT[0, 1] * c
+    dx1 = -LinvT[1, 0] * s_ + LinvT[1, 1] * c
+    d0 = E[0, 0] * dx0 + E[0, 1] * dx1
+    d1 = E[1, 0] * dx0 + E[1, 1] * dx1
+    Y = np.empty(6)
+    dY = np.empty(6)
+    for i in range(6):
+        Y[i] = Qu[i, 0] * e0 + Qu[i, 1] * e1
+        dY[i] = Qu[i, 0] * d0 + Qu[i, 1] * d1
+    r = np.empty(2)
+    Gr = np.empty((2, 6))
+    c0 = 0.0
+    c1 = 0.0
+    Yc = np.empty(6)
+    for _ in range(5):
+        for i in range(6):
+            Yc[i] = Y[i] + Qc[i, 0] * c0 + Qc[i, 1] * c1
+        level_set2(Xs, p, Yc, r, Gr)
+        m00 = m01 = m10 = m11 = 0.0
+        for i in range(6):
+            m00 += Gr[0, i] * Qc[i, 0]
+            m01 += Gr[0, i] * Qc[i, 1]
+            m10 += Gr[1, i] * Qc[i, 0]
+            m11 += Gr[1, i] * Qc[i, 1]
+        det = m00 * m11 - m01 * m10
+        dc0 = (-r[0] * m11 + r[1] * m01) / det
+        dc1 = (-r[1] * m00 + r[0] * m10) / det
+        c0 += dc0
+        c1 += dc1
+        if abs(dc0) + abs(dc1) <= 1e-18 * eps:
+            break
+    for i in range(6):
+        Yc[i] = Y[i] + Qc[i, 0] * c0 + Qc[i, 1] * c1
+    level_set2(Xs, p, Yc, r, Gr)
+    m00 = m01 = m10 = m11 = 0.0
+    g0 = 0.0
+    g1 = 0.0
+    for i in range(6):
+        m00 += Gr[0, i] * Qc[i, 0]
+        m01 += Gr[0, i] * Qc[i, 1]
+        m10 += Gr[1, i] * Qc[i, 0]
+        m11 += Gr[1, i] * Qc[i, 1]
+        g0 += Gr[0, i] * dY[i]
+        g1 += Gr[1, i] * dY[i]
+    det = m00 * m11 - m01 * m10
+    dd0 = (-g0 * m11 + g1 * m01) / det
+    dd1 = (-g1 * m00 + g0 * m10) / det
+    for i in range(6):
+        W0[i] = Yc[i]
+        W0[6 + i] = dY[i] + Qc[i, 0] * dd0 + Qc[i, 1] * dd1
+
+
+@jit
+def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, s_max, crossing, nv, S_out, Y_out):
+    """One shot: start on W^u(X+) at ``label``, integrate to the ``crossing``-th downward crossing of
+    F1 = 0 and return (status, n_nodes, G = F2 there, dG/dlabel, s*, X(s*)).
+
+    With s*(label) fixed by F1(s*) = 0: dG/dlabel = Z2 - F2' Z1 / F1' (Z = dY/dlabel)."""
+    W0 = np.empty(12)
+    manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0)
+    st, n, s, W, dW = dop853(W0[: 6 * (1 + nv)], Xs, p, nv, s_max, rtol, 1e-300, h0, 1.0, 0, 0.0, -1,
+                             crossing, 1e3, S_out, Y_out)
+    X = np.empty(6)
+    for i in range(6):
+        X[i] = Xs[i] + W[i]
+    if st != EVENT_FOUND:
+        return st, n, math.nan, math.nan, s, X
+    dG = W[7] - dW[1] * W[6] / dW[0] if nv > 0 else math.nan
+    return st, n, W[1], dG, s, X

@@ -1,0 +1,168 @@
+"""The invariant subspaces of a helix X+ and the chart of its unstable manifold (section 7,
+ERRATA 9): Schur bases well conditioned through T*, the level set of the first integrals
+(23)-(25), labels of the orbits on W^u(X+) independent of the start distance, and why shooting
+cannot resolve the connection towards K^2/Gamma (:func:`amplification`)."""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+from .._validate import ConvergenceError
+from ..helices.equilibria import Helix
+from ..model.rod import Rod
+from . import kernels as kn
+from .system import kernel_params
+
+__all__ = ["START_DISTANCE", "Subspaces", "fixed_point_subspaces", "level_set_deviation",
+           "level_set_gradient", "Chart", "make_chart", "amplification", "initial_step"]
+
+#: Distance |X(s) - X+| at which the computed orbit starts (and the core ends).
+START_DISTANCE = 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# linear algebra at the fixed point
+
+
+@dataclass(frozen=True)
+class Subspaces:
+    """Invariant subspaces of J = g'(X*) at a fixed point X* (double zero eigenvalue, ERRATA 9).
+
+    ``Qu`` (6, 2): orthonormal basis of the unstable subspace E^u, with ``Au = Qu^T J Qu`` so that
+    J Qu = Qu Au; ``Ws`` (6, 2): orthonormal basis of the left stable subspace (W_s^T Y = 0 says
+    Y has no component along E^s in the spectral splitting E^u + E^c + E^s); ``Qc`` (6, 2): the
+    tangent of the 2-parameter family of helices (35)-(36), the centre subspace (kernel of J).
+    """
+
+    Xs: NDArray
+    J: NDArray
+    Qu: NDArray
+    Au: NDArray
+    Qc: NDArray
+
+    @functools.cached_property
+    def Ws(self) -> NDArray:
+        """The left stable subspace: the orthogonal complement of E^u + E^c (spectral projectors)."""
+        return np.linalg.qr(np.column_stack([self.Qu, self.Qc]), mode="complete")[0][:, 4:]
+
+
+def fixed_point_subspaces(rod: Rod, helix: Helix) -> Subspaces:
+    """Subspaces of the Jacobian at X+ = ``helix.state`` from ordered real Schur forms.
+
+    The orientation of ``Qu`` is fixed by the coordinate axes (first vector along the projection
+    of the kappa3 axis, second with positive F2 component) so that it varies smoothly with T.
+    """
+    Xs = helix.state
+    J = kn.fixed_point_jacobian(Xs, kernel_params(rod))
+    thr = 0.5 * helix.rates[0]
+    # LAPACK's dgees directly (scipy.linalg.schur with sort= without its checks and workspace query)
+    _, nu, _, _, Z, _, info = sla.lapack.dgees(lambda re, im: re > thr, J, sort_t=1, lwork=64)
+    if info != 0 or nu != 2:
+        raise ConvergenceError(f"expected 2 unstable eigenvalues at X+, found {nu} (Schur info {info}, "
+                               f"eigenvalues {np.linalg.eigvals(J)})")
+    Qu, Au, Qc = kn.fixed_point_bases(np.ascontiguousarray(Z[:, :2]), J, helix.curvature, helix.torsion,
+                                      rod.K, rod.Gamma)
+    return Subspaces(Xs=Xs, J=J, Qu=Qu, Au=Au, Qc=Qc)
+
+
+def level_set_deviation(rod: Rod, Xs: NDArray, Y: NDArray) -> NDArray:
+    """I(X* + Y) - I(X*) for the first integrals (23)-(25), shape (..., 3), without cancellation:
+    each integral is quadratic, so the difference is expanded exactly in Y."""
+    Y = np.asarray(Y, dtype=float)
+    rows = np.ascontiguousarray(Y.reshape(-1, 6))
+    return kn.level_set_deviation(np.asarray(Xs, dtype=float), kernel_params(rod), rows).reshape(Y.shape[:-1] + (3,))
+
+
+def level_set_gradient(rod: Rod, Xs: NDArray, Y: NDArray) -> NDArray:
+    """Gradient of :func:`level_set_deviation` with respect to Y, shape (3, 6) for Y of shape (6,)."""
+    x = Xs + np.asarray(Y, dtype=float)
+    L, G, K = rod.Lambda, rod.Gamma, rod.K
+    return np.array([
+        [0.0, 0.0, 2.0, 2 * x[3], 2 * L * x[4], 2 * G * x[5]],
+        [2 * x[0], 2 * x[1], 2 * x[2], 0.0, 0.0, 0.0],
+        [x[3] - K, L * x[4], G * (x[5] - rod.tau0), x[0], L * x[1], G * x[2]],
+    ])
+
+
+# --------------------------------------------------------------------------------------------
+# labels of the orbits on the unstable manifold
+
+
+@dataclass(frozen=True)
+class Chart:
+    """Labels for the orbits on the 2-D unstable manifold W^u(X+), independent of the start distance.
+
+    Near X+ the orbits follow the linear flow xi' = Au xi on E^u (Y = Qu xi).  With M = L L^T the
+    solution of Au^T M + M Au = 2 I (Lyapunov; positive definite because Au is anti-stable), the
+    norm |L^T xi| grows monotonically along that flow, so every orbit crosses the circle
+    |L^T xi| = 1 once: its angle there is the ``label`` (period 2 pi).  Unlike the angle theta of the
+    paper's (146) this does not depend on epsilon (NUMERICS.md: theta shifts by ln(10) nu/sigma per
+    decade), and it is smooth through T*, where the unstable pair turns from complex to real
+    (ERRATA 9) and any eigenvector basis degenerates.
+    """
+
+    Qu: NDArray
+    Au: NDArray
+    LT: NDArray
+    LinvT: NDArray
+
+    def start(self, sub: Subspaces, rod: Rod, label: float, eps: float = START_DISTANCE) -> tuple[NDArray, NDArray]:
+        """Start point Y0 (|Y0| <= eps) of the orbit ``label`` on the level set of X+, and dY0/dlabel.
+
+        The linear point Qu xi is off W^u by O(eps^2); the part of that error along the centre
+        directions would persist (the orbit would end on a neighbouring helix) while the stable part
+        decays, so the point is moved along span(Qc) onto I1 = I1(X+), I2 = I2(X+) (eqs. (23)-(24)),
+        leaving an O(eps^3) centre error."""
+        W0 = np.empty(12)
+        kn.manifold_start(self.Qu, self.Au, self.LT, self.LinvT, float(label), float(eps), sub.Xs, kernel_params(rod),
+                          sub.Qc, W0)
+        return W0[:6], W0[6:]
+
+    def locate(self, Y: NDArray) -> float:
+        """Label of the orbit through a point Y near X+ (its E^u part): the inverse of :meth:`start`."""
+        xi = self.Qu.T @ Y
+        a = 0.5 * np.trace(self.Au)
+        t0 = -math.log(float(np.linalg.norm(self.LT @ xi))) / a
+        _, x0, x1 = kn.flow_to_radius(self.Au, self.LT, xi, 1.0, t0)
+        z = self.LT @ np.array([x0, x1])
+        return math.atan2(z[1], z[0])
+
+
+def make_chart(sub: Subspaces) -> Chart:
+    """The chart of W^u(X+) for the subspaces ``sub`` (see :class:`Chart`)."""
+    (a, b), (c, d) = sub.Au.tolist()
+    # Au^T M + M Au = 2 I for symmetric M = [[m1, m2], [m2, m3]]: a 3 x 3 system whose determinant
+    # tr(Au) det(Au) is positive (Au anti-stable), by Cramer's rule; then M = L L^T (Cholesky)
+    det = (a + d) * (a * d - b * c)
+    m1 = ((a + d) * d - b * c + c * c) / det
+    m2 = -(a * c + b * d) / det
+    m3 = (a * (a + d) - b * c + b * b) / det
+    l11 = math.sqrt(m1)
+    l21 = m2 / l11
+    l22 = math.sqrt(m3 - l21 * l21)
+    return Chart(sub.Qu, sub.Au, np.array([[l11, l21], [0.0, l22]]),
+                 np.array([[1.0 / l11, -l21 / (l11 * l22)], [0.0, 1.0 / l22]]))
+
+
+def amplification(helix: Helix) -> float:
+    """(delta/epsilon)^(r - 1) above T* (real rates rho1 < rho2, r = rho2/rho1), else 1.
+
+    Along W^u the fast unstable component of an error grows by this factor more than the orbit
+    itself between the start (distance epsilon) and the core (distance delta = |X+ - X-|), so the
+    label, and with it F2 at the crossing, is resolved only to about 3e-14 times it: the reason
+    shooting fails towards K^2/Gamma (NUMERICS.md), where collocation has no such limit."""
+    if helix.spectrum != "real":
+        return 1.0
+    delta = float(np.linalg.norm(helix.state - helix.state_minus))
+    return math.exp(min(700.0, (helix.rates[1] / helix.rates[0] - 1.0) * math.log(delta / START_DISTANCE)))
+
+
+def initial_step(sub: Subspaces) -> float:
+    """First integration step from the start point: a tenth of the fastest linear time scale."""
+    return 0.1 / max(1.0, float(np.max(np.abs(sub.Au))))
