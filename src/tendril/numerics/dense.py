@@ -25,6 +25,17 @@ from .system import kernel_params
 __all__ = ["Dense", "HalfOrbit", "quintic_hermite", "linear_tail"]
 
 
+def _gauss_moments(n_points: int, degree: int) -> NDArray:
+    """sum_j w_j t_j^k, k < degree, for the n-point Gauss-Legendre rule on [0, 1]."""
+    x, w = np.polynomial.legendre.leggauss(n_points)
+    t = 0.5 + 0.5 * x
+    return np.array([0.5 * w @ t**k for k in range(degree)])
+
+
+#: The 5-point Gauss rule (exact to degree 9, the interpolants' degree) applied to t^k.
+_GAUSS_MOMENTS = _gauss_moments(kn.HERMITE_DERIVATIVES, 2 * kn.HERMITE_DERIVATIVES)
+
+
 def _frozen(a: ArrayLike) -> NDArray:
     out = np.array(a, dtype=float, order="C")
     out.setflags(write=False)
@@ -57,9 +68,11 @@ class Dense:
         kn.hermite_eval(self.s, self.coef, u, out)
         return out
 
-    def summary(self, threshold: float, moments: NDArray) -> tuple[float, float, NDArray, NDArray]:
-        """(u_cross, top, exact, gauss) of :func:`tendril.numerics.kernels.dense.hermite_summary`."""
-        return kn.hermite_summary(self.s, self.coef, self.Y, threshold, moments)
+    def summary(self, threshold: float) -> tuple[float, float, NDArray, NDArray]:
+        """(u_cross, top, exact, gauss) of :func:`tendril.numerics.kernels.dense.hermite_summary`: the
+        outermost crossing of |Y| = ``threshold``, the largest kappa3 deviation, and the integral of Y
+        over the nodes exactly and by the 5-point Gauss rule (exact for the degree-9 pieces)."""
+        return kn.hermite_summary(self.s, self.coef, self.Y, threshold, _GAUSS_MOMENTS)
 
 
 def linear_tail(sub: Subspaces, xi: NDArray, t: NDArray) -> NDArray:

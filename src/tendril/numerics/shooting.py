@@ -66,7 +66,13 @@ class Trajectory:
 
     @property
     def found(self) -> bool:
+        """Stopped at the requested crossing."""
         return self.status == kn.EVENT_FOUND
+
+    @property
+    def spanned(self) -> bool:
+        """Reached ``s_max`` (without the event, if one was asked for)."""
+        return self.status == kn.EVENT_SPAN_END
 
 
 def integrate(rod: Rod, Xs: NDArray, W0: NDArray, *, s_max: float, rtol: float, n_tangent: int = 0,

@@ -75,7 +75,7 @@ from ..helices.equilibria import Helix, asymptotic_helix
 from ..model.kirchhoff import R1, R2, jacobian, rhs
 from ..model.rod import Rod, check_rod
 from ..model.solution import arclength
-from ..numerics import kernels as kn
+from ..numerics.dense import HalfOrbit, quintic_hermite
 from ..numerics.shooting import (
     START_DISTANCE,
     Chart,
@@ -116,39 +116,6 @@ def _derivatives(rod: Rod, Xs: NDArray, Y: NDArray) -> tuple[NDArray, NDArray]:
     X = Xs + Y
     g = rhs(X, rod)
     return g, np.einsum("...ij,...j->...i", jacobian(X, rod), g)
-
-
-def _hermite5(y0: NDArray, d0: NDArray, e0: NDArray, y1: NDArray, d1: NDArray, e1: NDArray,
-              h: NDArray, t: NDArray) -> NDArray:
-    """Quintic Hermite interpolant with values y, first d and second e derivatives at both ends of
-    steps of length h, at fractions t in [0, 1] (arrays broadcast over the last axis)."""
-    t = t[..., None]
-    h = h[..., None]
-    t2, t3 = t * t, t * t * t
-    t4, t5 = t3 * t, t3 * t2
-    H0 = 1 - 10 * t3 + 15 * t4 - 6 * t5
-    H1 = t - 6 * t3 + 8 * t4 - 3 * t5
-    H2 = 0.5 * (t2 - 3 * t3 + 3 * t4 - t5)
-    H3 = 10 * t3 - 15 * t4 + 6 * t5
-    H4 = -4 * t3 + 7 * t4 - 3 * t5
-    H5 = 0.5 * (t3 - 2 * t4 + t5)
-    return H0 * y0 + h * H1 * d0 + h * h * H2 * e0 + H3 * y1 + h * H4 * d1 + h * h * H5 * e1
-
-
-class _Dense:
-    """Piecewise quintic Hermite interpolation of a deviation Y(s) = X(s) - Xs stored at nodes."""
-
-    def __init__(self, rod: Rod, Xs: NDArray, s: NDArray, Y: NDArray) -> None:
-        self.s = np.ascontiguousarray(s, dtype=float)
-        self.Y = np.ascontiguousarray(Y, dtype=float)
-        self.D, self.E = _derivatives(rod, Xs, self.Y)
-
-    def __call__(self, u: NDArray) -> NDArray:
-        s = self.s
-        i = np.clip(np.searchsorted(s, u, side="right") - 1, 0, len(s) - 2)
-        h = s[i + 1] - s[i]
-        t = (u - s[i]) / h
-        return _hermite5(self.Y[i], self.D[i], self.E[i], self.Y[i + 1], self.D[i + 1], self.E[i + 1], h, t)
 
 
 def _sample_grid(s: NDArray, step: float) -> NDArray:
@@ -215,8 +182,8 @@ class Connection(RodOrbit):
         self.crossing = int(crossing)
         self.label = float(label)
         self._sub = sub
-        self._dense = _Dense(rod, helix.state, s, Y)
-        self._xi = sub.Qu.T @ self._dense.Y[0]
+        self._half = HalfOrbit(rod, sub, s, Y)
+        self._dense = self._half.core
         X0 = helix.state + self._dense.Y[-1]
         self.centre = X0
         T = helix.tension
@@ -250,16 +217,7 @@ class Connection(RodOrbit):
 
     def deviation(self, u: ArrayLike) -> NDArray:
         """X(u) - X+ for u <= 0, shape (n, 6), with full relative precision in the tail."""
-        u = np.atleast_1d(np.asarray(u, dtype=float))
-        if np.any(u > 0):
-            raise ParameterError("deviation(u) needs u <= 0 (the half orbit leaving X+)")
-        out = np.empty((u.size, 6))
-        core = u >= self._dense.s[0]
-        out[core] = self._dense(u[core])
-        tail = ~core
-        if np.any(tail):
-            out[tail] = _linear_flow(self._sub.Au, self._xi, u[tail] - self._dense.s[0]) @ self._sub.Qu.T
-        return out
+        return self._half(u)
 
     def evaluate(self, s: ArrayLike) -> NDArray:
         """State (F1, F2, F3, kappa1, kappa2, kappa3) at ``s``: (6,) for a scalar, else s.shape + (6,)."""
@@ -287,7 +245,7 @@ class Connection(RodOrbit):
         hh = 0.5 * (b - a)
         pts = ((0.5 * (a + b))[:, None] + hh[:, None] * xg[None, :]).ravel()
         w = (hh[:, None] * wg[None, :]).ravel()
-        half = w @ self._dense(pts)[:, 5] + (self._sub.Qu @ np.linalg.solve(self._sub.Au, self._xi))[5]
+        half = w @ self._dense(pts)[:, 5] + self._half.tail_integral()[5]
         self.twist_excess = float(half + (-half if self.kind == "heteroclinic" else half))
 
     def to_dict(self, *, contact: bool = False) -> dict:
@@ -309,22 +267,6 @@ class Connection(RodOrbit):
         return (f"Connection({self.kind}, crossing={self.crossing}, label={self.label:.10g}, "
                 f"F3={'+' if self.f3_sign > 0 else '-'}, reversals={self.reversals}, loops={self.loops}, "
                 f"max_curvature={self.max_curvature:.4g}, T={self.tension:.10g})")
-
-
-def _linear_flow(A: NDArray, xi: NDArray, t: NDArray) -> NDArray:
-    """exp(A t) xi for a real 2 x 2 matrix A and times t, shape (n, 2): with m = tr A / 2 and
-    B = A - m I (B^2 = d^2 I), exp(A t) = e^{m t} (cosh(d t) I + sinh(d t)/d B), d real or imaginary."""
-    m = 0.5 * (A[0, 0] + A[1, 1])
-    B = A - m * np.eye(2)
-    d2 = B[0, 0] ** 2 + B[0, 1] * B[1, 0]
-    w = math.sqrt(abs(d2))
-    if w * float(np.max(np.abs(t), initial=0.0)) < 1e-4:
-        C, S = np.ones_like(t), t * (1.0 + d2 * t * t / 6.0)
-    elif d2 < 0:
-        C, S = np.cos(w * t), np.sin(w * t) / w
-    else:
-        C, S = np.cosh(w * t), np.sinh(w * t) / w
-    return np.exp(m * t)[:, None] * (C[:, None] * xi[None, :] + S[:, None] * (B @ xi)[None, :])
 
 
 def _sign_changes(v: NDArray) -> int:
@@ -430,7 +372,7 @@ class _Search:
                 f[0] = f_prev  # the chunk boundary is not a crossing
             for i in np.nonzero((f[:-1] > 0) != (f[1:] > 0))[0][: n_max - len(out)]:
                 out.append((S[i], S[i + 1], Y[i], Y[i + 1]))
-            if tr.status != kn.EVENT_SPAN_END:
+            if not tr.spanned:
                 break
             W, s_off, f_prev = tr.W[:6], S[-1], f[-1]
         return out
@@ -449,11 +391,11 @@ class _Search:
         t = lo
         for _ in range(10):
             t = np.clip((lo * fhi - hi * flo) / (fhi - flo), lo, hi)
-            ft = self.section(_hermite5(*a, t))
+            ft = self.section(quintic_hermite(*a, t))
             left = (ft > 0) == (flo > 0)
             lo, flo, fhi = np.where(left, t, lo), np.where(left, ft, flo), np.where(left, 0.5 * fhi, fhi)
             hi, fhi, flo = np.where(left, hi, t), np.where(left, fhi, ft), np.where(left, flo, 0.5 * flo)
-        return sa + t * (sb - sa), self.Xs + _hermite5(*a, t)
+        return sa + t * (sb - sa), self.Xs + quintic_hermite(*a, t)
 
     # refinement --------------------------------------------------------------------------
 
@@ -469,7 +411,7 @@ class _Search:
         for it in range(1, max_iter + 1):
             tr = integrate(self.rod, self.Xs, np.concatenate(self.start(u)), s_max=s, rtol=self.rtol, n_tangent=1,
                            event=None, h0=self.h0, h_max=h_max)
-            if tr.status != kn.EVENT_SPAN_END:
+            if not tr.spanned:
                 return f"integration failed (status {tr.status}) at u = {u:.10g}, s = {s:.6g}"
             Y, Z, g = tr.W[:6], tr.W[6:12], tr.dW[:6]
             gs = self.section_gradient(Y, g)

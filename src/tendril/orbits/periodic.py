@@ -43,10 +43,10 @@ from ..helices.equilibria import Helix, asymptotic_helix
 from ..model.kirchhoff import R1R2, R2, first_integrals
 from ..model.rod import Rod, check_rod
 from ..model.solution import arclength
-from ..numerics import kernels as kn
+from ..numerics.dense import Dense
 from ..numerics.shooting import integrate
 from .base import RodOrbit
-from .connections import DENSE_STEP, _Dense
+from .connections import DENSE_STEP
 
 __all__ = ["FIXES", "PeriodicChain", "ChainDiagnostics", "ChainBranch", "periodic_chain", "periodic_chains",
            "chain_branch"]
@@ -88,7 +88,7 @@ class PeriodicChain(RodOrbit):
         self.fix = fix
         self.index = index
         self.quarter_period = float(q)
-        self._dense = _Dense(rod, helix.state, s, Y)
+        self._dense = Dense(rod, helix.state, s, Y)
         X = helix.state + self._dense.Y
         self.centre = X[0].copy()
         self.midpoint = X[-1].copy()
@@ -153,7 +153,7 @@ class _Quarter:
         W0 = np.concatenate([self.x0(z[:2]) - self.Xs, e[3], e[4]])
         tr = integrate(self.rod, self.Xs, W0, s_max=float(z[2]), rtol=self.rtol, n_tangent=2, event=None,
                        h_max=h_max)
-        if tr.status != kn.EVENT_SPAN_END:
+        if not tr.spanned:
             raise ConvergenceError(f"the quarter-period integration failed (status {tr.status}) at "
                                    f"kappa(0) = ({z[0]:.10g}, {z[1]:.10g}), q = {z[2]:.10g}")
         W, dW = tr.W, tr.dW

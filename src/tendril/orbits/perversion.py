@@ -35,9 +35,9 @@ from ..helices.equilibria import Helix, T_star, asymptotic_helix, kappa_of_tensi
 from ..model.kirchhoff import R1
 from ..model.rod import Rod, check_rod
 from ..model.solution import arclength
-from ..numerics import kernels as kn
 from ..numerics import shooting as _shooting
 from ..numerics.collocation import collocate_half_orbit, mesh_step
+from ..numerics.dense import HalfOrbit
 from ..numerics.shooting import (
     SCRATCH_SCANS,
     Subspaces,
@@ -48,7 +48,6 @@ from ..numerics.shooting import (
     shoot_from_scratch,
     solve_label,
 )
-from ..numerics.system import kernel_params
 from .base import RodOrbit
 
 __all__ = ["Perversion", "PerversionDiagnostics", "solve_perversion", "continue_perversion", "METHODS",
@@ -98,10 +97,8 @@ class Perversion(RodOrbit):
         self._shot_label = label
         self.helix = helix
         self._sub = sub
-        self._s = np.ascontiguousarray(s, dtype=float)
-        self._Y = np.ascontiguousarray(Y, dtype=float)
-        self._coef = kn.hermite_coefficients(self._s, self._Y, helix.state, kernel_params(rod))
-        self._xi = sub.Qu.T @ self._Y[0]
+        self._half = HalfOrbit(rod, sub, s, Y)
+        self._s, self._Y = self._half.core.s, self._half.core.Y
         X0 = helix.state + self._Y[-1]
         T = helix.tension
         drift = float(np.max(np.abs(level_set_deviation(rod, helix.state, self._Y))))
@@ -130,7 +127,7 @@ class Perversion(RodOrbit):
     @property
     def nodes(self) -> tuple[NDArray, NDArray]:
         """(s, X) at the computed nodes of the half orbit s in [-s_core, 0]."""
-        return self._s.copy(), self.helix.state + self._Y
+        return self._s, self.helix.state + self._Y
 
     @functools.cached_property
     def _label(self) -> float:
@@ -152,29 +149,16 @@ class Perversion(RodOrbit):
 
     def deviation(self, u: ArrayLike) -> NDArray:
         """X(u) - X+ for u <= 0, shape (n, 6), with full relative precision in the tail."""
-        u = np.atleast_1d(np.asarray(u, dtype=float))
-        if np.any(u > 0):
-            raise ValueError("deviation(u) is defined for u <= 0 (the half orbit leaving X+)")
-        out = np.empty((u.size, 6))
-        core = u >= self._s[0]
-        if np.any(core):
-            buf = np.empty((int(np.count_nonzero(core)), 6))
-            kn.hermite_eval(self._s, self._coef, np.ascontiguousarray(u[core]), buf)
-            out[core] = buf
-        tail = ~core
-        if np.any(tail):
-            xi = kn.linear_flow(self._sub.Au, self._xi, u[tail] - self._s[0])  # (n, 2)
-            out[tail] = xi @ self._sub.Qu.T
-        return out
+        return self._half(u)
 
     # -- summary quantities -----------------------------------------------------------------
 
     @functools.cached_property
     def _summary(self) -> tuple[float, float, NDArray, NDArray]:
         """(u_cross, top, exact, gauss) of :func:`tendril._kernels.hermite_summary` for the core
-        polynomials (width threshold WIDTH_FRACTION |X+ - X-|, Gauss rule :data:`_GAUSS_MOMENTS`)."""
+        polynomials (width threshold WIDTH_FRACTION |X+ - X-|; :meth:`tendril.numerics.dense.Dense.summary`)."""
         thr = WIDTH_FRACTION * float(np.linalg.norm(self.helix.state - self.helix.state_minus))
-        return kn.hermite_summary(self._s, self._coef, self._Y, thr, _GAUSS_MOMENTS)
+        return self._half.core.summary(thr)
 
     @property
     def width(self) -> float:
@@ -194,7 +178,7 @@ class Perversion(RodOrbit):
         the interpolating polynomials, the right half, X(s) = R1 X(-s), by Gauss quadrature of them
         (5 points per interval, exact for them), each plus the exact integral of its linear tail."""
         _, _, exact, gauss = self._summary
-        tail = self._sub.Qu @ np.linalg.solve(self._sub.Au, self._xi)  # int_{-inf}^{s0} Qu e^{Au(u-s0)} xi du
+        tail = self._half.tail_integral()
         shift = self.s_core * (R1(self.helix.state) - self.helix.state_minus)  # 0: R1 X+ = X-
         return exact + tail, R1(gauss + tail) + shift
 
@@ -237,20 +221,6 @@ class Perversion(RodOrbit):
         return (f"Perversion(T={self.tension:.10g}, kappa={self.helix.curvature:.10g}, width={self.width:.6g}, "
                 f"method={d.method!r}, drift={d.first_integral_drift:.2g})")
 
-
-# --------------------------------------------------------------------------------------------
-# interpolation helpers
-
-
-def _gauss_moments(n_points: int, degree: int) -> NDArray:
-    """sum_j w_j t_j^k, k < degree, for the n-point Gauss-Legendre rule on [0, 1]."""
-    x, w = np.polynomial.legendre.leggauss(n_points)
-    t = 0.5 + 0.5 * x
-    return np.array([0.5 * w @ t**k for k in range(degree)])
-
-
-#: The 5-point Gauss rule (exact to degree 9, the interpolants' degree) applied to t^k.
-_GAUSS_MOMENTS = _gauss_moments(kn.HERMITE_DERIVATIVES, 2 * kn.HERMITE_DERIVATIVES)
 
 # --------------------------------------------------------------------------------------------
 # solving
