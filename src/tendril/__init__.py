@@ -18,10 +18,10 @@ Layout (the paper's chapters plus what we add; ``docs/architecture.md`` has the 
 Dependency rule (checked by ``tests/test_architecture.py``): ``_validate``, ``_io`` and
 ``_version`` import nothing of ours; ``model`` imports only those; ``helices`` the model;
 ``geometry`` only the model; ``numerics`` the model and helices, and it alone imports the compiled
-kernels; ``continuation`` only ``_validate`` (it knows nothing of rods); ``orbits`` and
-``normal_forms`` everything below them (``normal_forms`` only the result base ``orbits.base``);
-``finite`` the same as ``orbits``; nothing imports ``figures`` or the CLI except the CLI.  No
-import circles.
+kernels; ``continuation`` only ``_validate`` (it knows nothing of rods); ``orbits`` everything
+below it; ``normal_forms`` and ``finite`` everything below them, orbits included (the normal-form
+orbits are orbit results, and the convergence study compares them with the numerical perversion);
+nothing imports ``figures`` or the CLI except the CLI (and ``explore``).  No import circles.
 
 Importing this package loads only NumPy and SciPy's small parts: the model, the helices and the
 parameters load at once; the solvers, the 3-D rod, the normal forms, figures and exports load on

@@ -1,21 +1,22 @@
-"""Gauss-Legendre collocation of the half perversion as a boundary value problem (section 7).
+"""Gauss-Legendre collocation of boundary value problems of the rod (section 7), with the system,
+the interval and the boundary conditions passed in by the caller (like SciPy's
+``solve_bvp(fun, bc, x, y)``).
 
-On [-L, 0] the deviation Y = X - X+ solves Y' = g(X+ + Y) (26)-(31) with
+:func:`solve_collocation` solves Y' = g(X* + Y) (a :class:`~tendril.numerics.system.KirchhoffSystem`)
+on a given mesh with separated boundary conditions (:mod:`tendril.numerics.bc`) by Newton's method;
+:func:`collocate` adds the error estimate and mesh refinement.  The collocation uses m = 4 Gauss
+points per interval (order 8 at the mesh points).  Gauss methods conserve quadratic first
+integrals exactly, and I1, I2, I3 are quadratic, so a discrete orbit stays on the level set fixed
+at one end.  The stage unknowns are eliminated interval by interval and the mesh corrections
+solved as one band system (:func:`tendril.numerics.kernels.bvp_banded_solve`).  The
+discretisation error is estimated from a second solution on every other mesh point (error ratio
+2^8).
 
-* at s = -L: no component along the stable subspace of X+ (W_s^T Y = 0, 2 projection conditions)
-  and the level set of the first integrals I1 = I1(X+), I2 = I2(X+) (2 conditions, eqs. (23)-(24)),
-  which fix the centre components exactly where a linear projection would leave O(|Y|^2);
-* at s = 0: Fix(R1) = {F1 = F2 = 0} (ERRATA 31); kappa3(0) = 0 and F3(0) = +-T then follow from
-  I3 = 0 (eq. (55)) and I2 = T^2.
-
-The collocation uses m = 4 Gauss points per interval (order 8 at the mesh points).  Gauss methods
-conserve quadratic first integrals exactly, and I1, I2, I3 are quadratic, so the discrete orbit
-stays on the level set fixed at s = -L.  The stage unknowns are eliminated interval by interval and
-the mesh corrections solved as one band system (:func:`tendril._kernels.bvp_banded_solve`).
-The discretisation error is estimated from a second solution on every other mesh point
-(error ratio 2^8).  The truncation length L is the caller's choice, from the real part of the
-slowest unstable eigenvalue (:func:`tendril.perversion.solve_perversion` takes the core of a
-neighbouring orbit plus ln(1e-2 |X+ - X-| / 1e-9) / Re(lambda), so that |Y(-L)| <= 1e-9).
+:func:`solve_half_orbit` and :func:`collocate_half_orbit` are the half perversion on [-L, 0]
+(:class:`~tendril.numerics.bc.HeteroclinicHalfOrbit`).  Its truncation length L is the caller's
+choice, from the real part of the slowest unstable eigenvalue
+(:func:`tendril.orbits.perversion.solve_perversion` takes the core of a neighbouring orbit plus
+ln(1e-2 |X+ - X-| / 1e-9) / Re(lambda), so that |Y(-L)| <= 1e-9).
 """
 
 from __future__ import annotations
@@ -27,13 +28,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import ConvergenceError
+from .._validate import ConvergenceError, Status
 from ..model.rod import Rod
 from . import kernels as kn
-from .manifold import Subspaces, level_set_deviation, level_set_gradient
-from .system import kernel_params
+from .bc import BoundaryConditions, HeteroclinicHalfOrbit
+from .manifold import Subspaces
+from .system import KirchhoffSystem
 
-__all__ = ["BVPSolution", "solve_half_orbit", "collocate_half_orbit", "mesh_step", "MESH_STEP", "FAST_STEP"]
+__all__ = ["BVPSolution", "solve_collocation", "collocate", "solve_half_orbit", "collocate_half_orbit",
+           "mesh_step", "MESH_STEP", "FAST_STEP"]
 
 #: Mesh step in units of 1/|lambda| (lambda the slowest unstable eigenvalue of X+): the order-8
 #: scheme then meets 1e-10 with margin (the error estimate refines the mesh if not).
@@ -51,12 +54,14 @@ def mesh_step(eigenvalues: tuple[float, float], spectrum: str) -> float:
     return min(MESH_STEP / eigenvalues[0], FAST_STEP / eigenvalues[1])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BVPSolution:
-    """A converged collocation solution: mesh ``s`` (N+1,) from -L to 0, deviation ``Y`` (N+1, 6),
-    Newton ``iterations``, the final ``residual`` (max over the collocation equations) and
-    ``correction`` (last Newton step), and ``error_estimate`` (max difference from the solution on
-    every other mesh point divided by 2^8 - 1; NaN when not computed)."""
+    """A collocation solution: mesh ``s`` (N+1,) from a to b, deviation ``Y`` (N+1, 6), Newton
+    ``iterations``, the final ``residual`` (max over the collocation equations) and ``correction``
+    (last Newton step), ``error_estimate`` (max difference from the solution on every other mesh
+    point divided by 2^8 - 1; NaN when not computed), and ``status``
+    (:class:`~tendril.Status`, ``SUCCESS`` unless ``throw=False`` recorded a failure, whose text is
+    ``message``).  Arrays are read-only."""
 
     s: NDArray
     Y: NDArray
@@ -64,38 +69,58 @@ class BVPSolution:
     residual: float
     correction: float
     error_estimate: float
+    status: Status = Status.SUCCESS
+    message: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("s", "Y"):
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @property
+    def ok(self) -> bool:
+        return self.status.ok
 
 
-def solve_half_orbit(rod: Rod, sub: Subspaces, s: NDArray, guess: Callable[[NDArray], NDArray], *,
-                     tol: float, max_iter: int = 25) -> BVPSolution:
-    """Newton's method for the collocation equations on the mesh ``s`` (increasing, s[-1] = 0)
-    starting from ``guess`` (a function s -> Y of shape (n, 6)) at the mesh and stage points.
+def _fail(error: ConvergenceError, s: NDArray, Y: NDArray, iterations: int, throw: bool) -> BVPSolution:
+    if throw:
+        raise error
+    return BVPSolution(s, Y, iterations, math.nan, math.nan, math.nan, error.status, str(error))
+
+
+def solve_collocation(system: KirchhoffSystem, bc: BoundaryConditions, s: NDArray,
+                      guess: Callable[[NDArray], NDArray], *, tol: float, max_iter: int = 25,
+                      throw: bool = True) -> BVPSolution:
+    """Newton's method for the collocation equations of ``system`` with boundary conditions ``bc``
+    on the mesh ``s`` (increasing), starting from ``guess`` (a function s -> Y of shape (n, 6)) at
+    the mesh and stage points.
 
     Stops when the Newton correction, or the next one predicted by quadratic convergence, is below
-    1e-3 ``tol``; raises :class:`ConvergenceError` with the history when that is not reached in
-    ``max_iter`` iterations or the iteration diverges."""
+    1e-3 ``tol``.  Otherwise (no convergence in ``max_iter`` iterations, divergence, a singular
+    system) raises :class:`ConvergenceError` with the history, or with ``throw=False`` returns the
+    last iterate with that status."""
     s = np.asarray(s, dtype=float)
     hs = np.diff(s)
     N, m = hs.size, kn.GAUSS_C.size
-    Xs, p = sub.Xs, kernel_params(rod)
+    Xs, p = system.reference, system.params
     Y = np.ascontiguousarray(guess(s), dtype=float)
     stage_s = s[:-1, None] + kn.GAUSS_C[None, :] * hs[:, None]
     Kst = np.empty((N, m, 6))
     kn.gauss_stage_guess(np.ascontiguousarray(guess(stage_s.ravel()).reshape(N, m, 6)), Xs, p, Kst)
     G, c = np.empty((N, 6, 6)), np.empty((N, 6))
     S, t = np.empty((N, 6 * m, 6)), np.empty((N, 6 * m))
-    BR = np.zeros((2, 6))
-    BR[0, 0] = BR[1, 1] = 1.0
     history = []
+    status = Status.MAX_ITERATIONS
     for it in range(1, max_iter + 1):
         res, pmin = kn.gauss_newton_system(Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
-        BL = np.vstack([sub.Ws.T, level_set_gradient(rod, Xs, Y[0])[:2]])
-        rL = -np.concatenate([sub.Ws.T @ Y[0], level_set_deviation(rod, Xs, Y[0])[:2]])
-        rR = -np.array([Xs[0] + Y[-1, 0], Xs[1] + Y[-1, 1]])
-        dy, cond = kn.bvp_banded_solve(G, c, BL, rL, BR, rR)
+        rL, BL = bc.left(Y[0])
+        rR, BR = bc.right(Y[-1])
+        dy, cond = kn.bvp_banded_solve(G, c, BL, -rL, BR, -rR)
         step = float(np.max(np.abs(dy)))
         history.append((res, step))
         if pmin == 0.0 or cond == 0.0 or not math.isfinite(step):
+            status = Status.SINGULAR if math.isfinite(step) else Status.DIVERGED
             break
         kn.gauss_update(Y, Kst, dy, S, t)
         # converged when this correction, or the next one predicted from quadratic convergence
@@ -104,44 +129,66 @@ def solve_half_orbit(rod: Rod, sub: Subspaces, s: NDArray, guess: Callable[[NDAr
         if step <= 1e-3 * tol or (step < 1e-4 * prev and step**3 <= 1e-3 * tol * prev**2):
             return BVPSolution(s, Y, it, res, step, math.nan)
         if it >= 4 and step > 0.5 * history[-2][1] and step > 1e-6:
-            break  # not converging (Newton's method should at least halve the step)
+            status = Status.DIVERGED  # not converging (Newton's method should at least halve the step)
+            break
     hist = ", ".join(f"({r:.2g}, {d:.2g})" for r, d in history[-4:])
-    raise ConvergenceError(
-        f"collocation Newton iteration failed on {N} intervals of [{s[0]:.6g}, 0] after {len(history)} "
-        f"iterations; last (residual, correction) = {hist}. Try a closer initial guess (continuation "
-        "from a neighbouring tension) or a finer mesh")
+    error = ConvergenceError(
+        f"collocation Newton iteration failed on {N} intervals of [{s[0]:.6g}, {s[-1]:.6g}] after "
+        f"{len(history)} iterations; last (residual, correction) = {hist}. Try a closer initial guess "
+        "(continuation from a neighbouring tension) or a finer mesh", status)
+    return _fail(error, s, Y, len(history), throw)
 
 
-def collocate_half_orbit(rod: Rod, sub: Subspaces, guess: Callable[[NDArray], NDArray], *, length: float,
-                         step: float, tol: float, max_refine: int = 3) -> BVPSolution:
-    """Collocation on a uniform mesh of [-``length``, 0] with spacing about ``step``, with the
-    error estimated from the solution on every other node; the mesh is refined (up to
-    ``max_refine`` times) until the estimate is below ``tol``.  Raises :class:`ConvergenceError`
-    when it cannot be met."""
+def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[NDArray], NDArray], *,
+              interval: tuple[float, float], step: float, tol: float, max_refine: int = 3,
+              throw: bool = True) -> BVPSolution:
+    """Collocation on a uniform mesh of ``interval`` with spacing about ``step``, with the error
+    estimated from the solution on every other node; the mesh is refined (up to ``max_refine``
+    times) until the estimate is below ``tol``.  Raises :class:`ConvergenceError` (or, with
+    ``throw=False``, returns the last solution with status TOLERANCE_NOT_MET) when it cannot be met."""
+    a, b = interval
+    length = b - a
     h = step
     est = math.inf
     for _ in range(max_refine + 1):
         N = 2 * max(4, math.ceil(length / h / 2))
-        s = np.linspace(-length, 0.0, N + 1)
-        fine = solve_half_orbit(rod, sub, s, guess, tol=tol)
-        coarse = solve_half_orbit(rod, sub, s[::2], _cubic_hermite(rod, sub, fine.s, fine.Y), tol=tol)
+        s = np.linspace(a, b, N + 1)
+        fine = solve_collocation(system, bc, s, guess, tol=tol, throw=throw)
+        if not fine.ok:
+            return fine
+        coarse = solve_collocation(system, bc, s[::2], _cubic_hermite(system, fine.s, fine.Y), tol=tol, throw=throw)
+        if not coarse.ok:
+            return coarse
         est = float(np.max(np.abs(coarse.Y - fine.Y[::2]))) / 255.0
         if est <= tol:
             return BVPSolution(fine.s, fine.Y, fine.iterations + coarse.iterations, fine.residual,
                                fine.correction, est)
         h = length / N * min(0.8, 0.9 * (tol / est) ** 0.125)
-        guess = _cubic_hermite(rod, sub, fine.s, fine.Y)
-    raise ConvergenceError(
+        guess = _cubic_hermite(system, fine.s, fine.Y)
+    error = ConvergenceError(
         f"collocation error estimate {est:.3g} above tol = {tol:.3g} after {max_refine} mesh refinements "
-        f"(last step {length / N:.3g} on [-{length:.6g}, 0]); loosen tol or raise max_refine")
+        f"(last step {length / N:.3g} on [{a:.6g}, {b:.6g}]); loosen tol or raise max_refine",
+        Status.TOLERANCE_NOT_MET)
+    return _fail(error, fine.s, fine.Y, fine.iterations, throw)
 
 
-def _cubic_hermite(rod: Rod, sub: Subspaces, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
-    """Piecewise cubic Hermite interpolant of mesh values (with Y' = g(X+ + Y)), as a Newton guess."""
-    dY = np.empty_like(Y)
-    p = kernel_params(rod)
-    for i in range(len(s)):
-        kn.dev_rhs(Y[i], sub.Xs, p, 0, dY[i])
+def solve_half_orbit(rod: Rod, sub: Subspaces, s: NDArray, guess: Callable[[NDArray], NDArray], *,
+                     tol: float, max_iter: int = 25) -> BVPSolution:
+    """:func:`solve_collocation` of the half perversion on the mesh ``s`` (s[-1] = 0)."""
+    return solve_collocation(KirchhoffSystem(rod, sub.Xs), HeteroclinicHalfOrbit(rod, sub), s, guess, tol=tol,
+                             max_iter=max_iter)
+
+
+def collocate_half_orbit(rod: Rod, sub: Subspaces, guess: Callable[[NDArray], NDArray], *, length: float,
+                         step: float, tol: float, max_refine: int = 3) -> BVPSolution:
+    """:func:`collocate` of the half perversion on [-``length``, 0]."""
+    return collocate(KirchhoffSystem(rod, sub.Xs), HeteroclinicHalfOrbit(rod, sub), guess,
+                     interval=(-length, 0.0), step=step, tol=tol, max_refine=max_refine)
+
+
+def _cubic_hermite(system: KirchhoffSystem, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
+    """Piecewise cubic Hermite interpolant of mesh values (with Y' = g(X* + Y)), as a Newton guess."""
+    dY = system.rhs(Y)
 
     def f(x: NDArray) -> NDArray:
         x = np.asarray(x, dtype=float)
