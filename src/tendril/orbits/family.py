@@ -21,8 +21,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._io import atomic_path
-from .._validate import ConvergenceError, ParameterError, check_choice, check_real
+from .._validate import ConvergenceError, ParameterError, Status, check_choice, check_real
 from .._version import __version__
+from ..continuation import Failure, follow
 from ..helices.equilibria import Helix, asymptotic_helix, tension_of_kappa
 from ..model.rod import Rod, check_rod
 from .perversion import METHODS, Perversion, continue_perversion
@@ -50,23 +51,36 @@ class Family:
     nodes (a few hundred floats per member).
     """
 
-    def __init__(self, parameter: str, values: NDArray, members: Sequence[Perversion], *, dense: bool) -> None:
+    def __init__(self, parameter: str, values: NDArray, members: Sequence[Perversion | Failure], *,
+                 dense: bool) -> None:
         self.parameter = parameter
         self.values = np.asarray(values, dtype=float)
         self.table = _table(members)
         if parameter != "tension":
             self.table = {parameter: self.values.copy(), **self.table}
+        for col in self.table.values():
+            col.setflags(write=False)
+        self.values.setflags(write=False)
+        #: per member: its :class:`tendril.Status` and, for a failure, the reason (``throw=False``)
+        self.status = tuple(m.status if isinstance(m, Failure) else Status.SUCCESS for m in members)
+        self.reasons = tuple(m.reason if isinstance(m, Failure) else "" for m in members)
         self.dense = dense
-        self._dense = list(members) if dense else None
-        self._compact = None if dense else [_Compact(pv) for pv in members]
+        self._members: list[Perversion | _Compact | Failure] = [
+            m if dense or isinstance(m, Failure) else _Compact(m) for m in members]
 
     def __len__(self) -> int:
         return self.values.size
 
     def __getitem__(self, i: int) -> Perversion:
-        if self._dense is not None:
-            return self._dense[i]
-        return self._compact[i].rebuild()
+        m = self._members[i]
+        if isinstance(m, Failure):
+            raise ConvergenceError(f"member {i} of the family failed: {m.reason}", m.status)
+        return m.rebuild() if isinstance(m, _Compact) else m
+
+    @property
+    def ok(self) -> bool:
+        """Whether every member converged."""
+        return all(s.ok for s in self.status)
 
     @property
     def members(self) -> list[Perversion]:
@@ -75,7 +89,8 @@ class Family:
     def to_dict(self) -> dict:
         """JSON-ready: parameter, tendril version and the table as lists."""
         return {"parameter": self.parameter, "tendril_version": __version__,
-                "table": {k: v.tolist() for k, v in self.table.items()}}
+                "table": {k: _json_column(v) for k, v in self.table.items()},
+                "status": [s.name for s in self.status], "reasons": list(self.reasons)}
 
     def to_csv_text(self) -> str:
         buf = io.StringIO()
@@ -119,7 +134,8 @@ class _Compact:
 def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: int | None = None,
                       parameter: str = "tension", values: Sequence[float] | None = None,
                       tension: float | None = None, method: str = "auto", tol: float = 1e-10,
-                      dense: bool = False, progress: Callable[[int, int], None] | None = None) -> Family:
+                      dense: bool = False, progress: Callable[[int, int], None] | None = None,
+                      throw: bool = True) -> Family:
     """The perversions of ``rod`` at the given ``tensions``, or at ``n`` (default 200) tensions whose
     asymptotic curvatures are evenly spaced from 0.02 K to 0.98 K.
 
@@ -128,7 +144,9 @@ def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: i
     parameters from ``rod``; for "Gamma" every value must keep tension < K^2/Gamma and Gamma < 4/3).
     ``method``/``tol`` as in :func:`tendril.solve_perversion`; ``dense`` keeps every member in memory
     (otherwise members are rebuilt on demand from their nodes); ``progress(done, total)`` is called
-    after each member.
+    after each member.  ``throw=False`` records a member that cannot be computed (its Status and
+    reason in ``family.status`` / ``family.reasons``, NaN in its table row) instead of raising
+    :class:`ConvergenceError`.
     """
     check_rod(rod)
     check_choice("parameter", parameter, PARAMETERS)
@@ -136,7 +154,7 @@ def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: i
     rod.require_perversion_regime("a perversion family")
     if parameter != "tension":
         return _family_in_rod_parameter(rod, parameter, values, tension, tensions, n, method, tol, dense,
-                                        progress)
+                                        progress, throw)
     if values is not None or tension is not None:
         raise ParameterError("values= and tension= go with parameter='Gamma' or 'Lambda'; "
                              "for the tension family give tensions= or n=")
@@ -153,13 +171,13 @@ def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: i
         if values.size < 1:
             raise ParameterError("tensions is empty; give at least one tension in (0, K^2/Gamma)")
     members = continue_family(values, lambda T: (rod, asymptotic_helix(rod, T)), method=method, tol=tol,
-                              progress=progress)
+                              progress=progress, throw=throw)
     return Family(parameter, values, members, dense=dense)
 
 
 def _family_in_rod_parameter(rod: Rod, parameter: str, values: Sequence[float] | None, tension: float | None,
                              tensions: Sequence[float] | None, n: int | None, method: str, tol: float,
-                             dense: bool, progress: Callable[[int, int], None] | None) -> Family:
+                             dense: bool, progress: Callable[[int, int], None] | None, throw: bool) -> Family:
     """Continuation in Gamma or Lambda at fixed tension (see :func:`perversion_family`)."""
     if tensions is not None or n is not None:
         raise ParameterError(f"parameter = {parameter!r} takes values= and tension=, not tensions= or n=")
@@ -176,64 +194,49 @@ def _family_in_rod_parameter(rod: Rod, parameter: str, values: Sequence[float] |
         r = rods[x] if x in rods else replace(rod, **{parameter: x})
         return r, asymptotic_helix(r, tension)
 
-    members = continue_family(v, member_of, method=method, tol=tol, progress=progress)
+    members = continue_family(v, member_of, method=method, tol=tol, progress=progress, throw=throw)
     return Family(parameter, v, members, dense=dense)
 
 
 def continue_family(values: NDArray, member_of: Callable[[float], tuple[Rod, Helix]], *, method: str = "auto",
-                    tol: float = 1e-10, progress: Callable[[int, int], None] | None = None) -> list[Perversion]:
-    """Continuation along ``values`` of a parameter; ``member_of(value)`` gives the (Rod, Helix)
-    of the member at that value (for "tension": the fixed rod and the asymptotic helix at T).
+                    tol: float = 1e-10, progress: Callable[[int, int], None] | None = None,
+                    throw: bool = True) -> list[Perversion | Failure]:
+    """Continuation along ``values`` of a parameter (:func:`tendril.continuation.follow`);
+    ``member_of(value)`` gives the (Rod, Helix) of the member at that value (for "tension": the
+    fixed rod and the asymptotic helix at T).
 
     The sorted values are visited starting from the member whose asymptotic curvature is nearest
     0.3 K (found without a guess) and sweeping up, then down; each member is predicted from up to
-    ``_CHAIN`` (six) neighbours.  A member that fails is approached through halved parameter steps.
+    ``_CHAIN`` (six) neighbours (:func:`tendril.orbits.perversion.continue_perversion`).  A member
+    that fails is approached through halved parameter steps; with ``throw=False`` one that still
+    fails is a :class:`tendril.continuation.Failure` (value, Status, reason) in the result.
     Returns the members in the order of ``values``.
     """
     v_in = np.asarray(values, dtype=float)
-    order = np.argsort(v_in, kind="stable")
-    v = v_in[order]
-    specs = [member_of(float(x)) for x in v]
-    start = int(np.argmin([abs(h.curvature - 0.3 * r.K) for r, h in specs]))
-    out: list[Perversion] = [None] * len(v)  # type: ignore[list-item]
-    done = 0
-    for sweep in (range(start, len(v)), range(start - 1, -1, -1)):
-        # the downward sweep starts from the members just above the start
-        chain = [(v[j], out[j]) for j in range(min(start + _CHAIN - 1, len(v) - 1), start - 1, -1)] if sweep.step < 0 else []
-        for j in sweep:
-            rod, helix = specs[j]
-            if chain and v[j] == chain[-1][0]:  # a repeated value: the same member
-                out[j] = chain[-1][1]
-            else:
-                out[j] = _member_with_halving(member_of, rod, helix, float(v[j]), chain, method, tol)
-                chain = (chain + [(float(v[j]), out[j])])[-_CHAIN:]
-            done += 1
-            if progress is not None:
-                progress(done, len(v))
-    result: list[Perversion] = [None] * len(v)  # type: ignore[list-item]
-    for k, i in enumerate(order):
-        result[int(i)] = out[k]
-    return result
+    v = [float(x) for x in np.sort(v_in, kind="stable")]
+    specs = {x: member_of(x) for x in v}  # validates every value before any solve
+    start = int(np.argmin([abs(specs[x][1].curvature - 0.3 * specs[x][0].K) for x in v]))
+
+    def solve(value: float, previous: list[tuple[float, Perversion]]) -> Perversion:
+        rod, helix = specs[value] if value in specs else member_of(value)
+        return continue_perversion(rod, helix, previous, parameter=value, method=method, tol=tol)
+
+    return follow(v_in, solve, start=start, chain=_CHAIN, max_halvings=6, throw=throw, progress=progress)
 
 
-def _member_with_halving(member_of: Callable[[float], tuple[Rod, Helix]], rod: Rod, helix: Helix, value: float,
-                         chain: list[tuple[float, Perversion]], method: str, tol: float,
-                         depth: int = 6) -> Perversion:
-    """continue_perversion; on failure, first the member halfway from the last solved one."""
-    try:
-        return continue_perversion(rod, helix, chain, parameter=value, method=method, tol=tol)
-    except ConvergenceError:
-        if not chain or depth == 0:
-            raise
-    mid_v = 0.5 * (chain[-1][0] + value)
-    mid = _member_with_halving(member_of, *member_of(mid_v), mid_v, chain, method, tol, depth - 1)
-    return _member_with_halving(member_of, rod, helix, value, (chain + [(mid_v, mid)])[-_CHAIN:], method, tol,
-                                depth - 1)
+def _json_column(col: NDArray) -> list:
+    """A table column as JSON values: null for a failed member (NaN), no NaN/Infinity tokens."""
+    if col.dtype.kind != "f":
+        return col.tolist()
+    return [float(x) if math.isfinite(x) else None for x in col]
 
 
-def _table(members: Sequence[Perversion]) -> dict[str, NDArray]:
+def _table(members: Sequence[Perversion | Failure]) -> dict[str, NDArray]:
     rows = []
     for pv in members:
+        if isinstance(pv, Failure):
+            rows.append((*[math.nan] * (len(TABLE_COLUMNS) - 1), "failed"))
+            continue
         h, X0, d = pv.helix, pv.symmetry_point, pv.diagnostics
         rows.append((h.tension, h.mu, h.curvature, h.torsion, X0[3], X0[4], math.hypot(X0[3], X0[4]), pv.width,
                      pv.total_twist, pv.length_excess, pv.max_twist_density, pv.s_core, d.first_integral_drift,

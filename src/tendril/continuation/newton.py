@@ -1,0 +1,157 @@
+"""The dense Newton corrector shared by natural and pseudo-arclength continuation.
+
+Natural continuation solves F(u, p) = 0 at fixed p (F_u du = -F); pseudo-arclength continuation
+solves Keller's bordered system [F(u, p); w . (x - x_pred)] = 0 for x = (u, p), whose Jacobian
+[[F_u, F_p], [w^T]] stays regular at a fold (Keller 1977; Allgower & Georg 2003, section 2.2).
+Each linear system is factored once by LU (LAPACK getrf), which also gives the sign of the
+determinant (the test function of branch points, Govaerts 2000, section 4.1) and a condition
+estimate (gecon) that tells a singular matrix.  The corrector never raises for a numerical failure:
+it returns the :class:`~tendril._validate.Status`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tendril._validate import Status
+
+if TYPE_CHECKING:
+    from .problem import ContinuationProblem
+
+__all__ = ["NewtonResult", "Factored", "factor", "correct"]
+
+Array = NDArray[np.float64]
+
+_EPS = float(np.finfo(float).eps)
+#: a step that diverges: the update grows by more than this factor from one iteration to the next
+_GROWTH = 2.0
+
+
+class NewtonResult(NamedTuple):
+    """The outcome of :func:`correct`: the last iterate, the iterations, ||F||_inf there, the Status."""
+
+    u: Array
+    p: float
+    iterations: int
+    residual: float
+    status: Status
+
+
+@dataclass(frozen=True, eq=False)
+class Factored:
+    """An LU factorisation with the sign of the determinant and the reciprocal condition number
+    (1-norm estimate, LAPACK gecon); ``signed_rcond`` = sign * rcond lies in [-1, 1] and vanishes
+    where J becomes singular."""
+
+    lu: Any
+    piv: Any
+    sign: float
+    rcond: float
+
+    @property
+    def signed_rcond(self) -> float:
+        return self.sign * self.rcond
+
+    def solve(self, b: Array) -> Array:
+        from scipy.linalg import lu_solve
+
+        return np.asarray(lu_solve((self.lu, self.piv), b, check_finite=False), dtype=float)
+
+
+def factor(J: Array) -> Factored | None:
+    """LU of the square matrix J, or None when J is singular to working precision (a zero pivot or a
+    reciprocal condition number below n eps) or not finite."""
+    from scipy.linalg import LinAlgWarning, get_lapack_funcs, lu_factor
+
+    if not np.all(np.isfinite(J)):
+        return None
+    n = J.shape[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LinAlgWarning)
+        lu, piv = lu_factor(J, check_finite=False)
+    d = np.diag(lu)
+    if np.any(d == 0.0):
+        return None
+    (gecon,) = get_lapack_funcs(("gecon",), (lu,))
+    rcond, info = gecon(lu, float(np.abs(J).sum(axis=0).max()), norm="1")
+    if info != 0 or not rcond > n * _EPS:
+        return None
+    swaps = int(np.count_nonzero(piv != np.arange(n)))
+    sign = float(np.prod(np.sign(d))) * (-1.0 if swaps % 2 else 1.0)
+    return Factored(lu, piv, sign, float(rcond))
+
+
+def correct(
+    problem: ContinuationProblem,
+    u0: Array,
+    p0: float,
+    *,
+    tol: float,
+    max_iter: int,
+    border: tuple[Array, Array] | None = None,
+) -> NewtonResult:
+    """Newton's method from (u0, p0) on F(u, p) = 0 at fixed p (``border`` None), or on the bordered
+    system [F(u, p); w . (x - x_ref)] = 0 for x = (u, p) with ``border`` = (w, x_ref).
+
+    Converged when ||F||_inf <= ``tol`` or the update is below ``tol`` max(1, ||x||_inf) (the residual
+    is then at its rounding floor).  Returns the last iterate and ``SINGULAR`` (a singular Jacobian),
+    ``DIVERGED`` (a non-finite value, or an update more than twice the previous one) or
+    ``MAX_ITERATIONS``; it does not raise for those.
+    """
+    n = u0.size
+    x = np.append(np.asarray(u0, dtype=float), float(p0))
+    try:
+        F = problem.F(x[:n], x[n])
+    except ArithmeticError:
+        return NewtonResult(x[:n], float(x[n]), 0, math.inf, Status.DIVERGED)
+    r = _norm(F)
+    if not math.isfinite(r):
+        return NewtonResult(x[:n], float(x[n]), 0, math.inf, Status.DIVERGED)
+    if r <= tol:
+        return NewtonResult(x[:n], float(x[n]), 0, r, Status.SUCCESS)
+    previous = math.inf
+    for it in range(1, max_iter + 1):
+        try:
+            Fu, Fp = problem.derivatives(x[:n], x[n], F)
+        except ArithmeticError:
+            return NewtonResult(x[:n], float(x[n]), it - 1, r, Status.DIVERGED)
+        if border is None:
+            J, rhs = Fu, -F
+        else:
+            w, x_ref = border
+            J = np.empty((n + 1, n + 1))
+            J[:n, :n] = Fu
+            J[:n, n] = Fp
+            J[n] = w
+            rhs = -np.append(F, float(w @ (x - x_ref)))
+        lu = factor(J)
+        if lu is None:
+            return NewtonResult(x[:n], float(x[n]), it - 1, r, Status.SINGULAR)
+        dx = lu.solve(rhs)
+        if border is None:
+            dx = np.append(dx, 0.0)
+        x = x + dx
+        try:
+            F = problem.F(x[:n], x[n])
+        except ArithmeticError:
+            return NewtonResult(x[:n], float(x[n]), it, math.inf, Status.DIVERGED)
+        r = _norm(F)
+        step = _norm(dx)
+        if not (math.isfinite(r) and math.isfinite(step)):
+            return NewtonResult(x[:n], float(x[n]), it, math.inf, Status.DIVERGED)
+        if r <= tol or step <= tol * max(1.0, _norm(x)):
+            return NewtonResult(x[:n], float(x[n]), it, r, Status.SUCCESS)
+        if step > _GROWTH * previous:
+            return NewtonResult(x[:n], float(x[n]), it, r, Status.DIVERGED)
+        previous = step
+    return NewtonResult(x[:n], float(x[n]), max_iter, r, Status.MAX_ITERATIONS)
+
+
+def _norm(a: Array) -> float:
+    return float(np.max(np.abs(a))) if a.size else 0.0
