@@ -1,7 +1,11 @@
-"""Plot functions for tendril results, and the 3-D tube renderer.
+"""Plot functions for tendril results, and the 3-D tube renderer: drawing only.
 
-Every function draws on the Axes it is given (a new one when ``ax`` is None) and returns it; none
-calls ``plt.show()``.  matplotlib is imported here only, never by ``import tendril``.
+Every ``plot_*`` function draws on the Axes it is given (a new one when ``ax`` is None) and
+returns it; none calls ``plt.show()``.  matplotlib is imported inside the functions only, never by
+``import tendril``.  The model quantities drawn come from the model side: the ellipse (50) from
+:func:`tendril.helices.equilibria.ellipse_points`, the contact curve (82)-(83) and the allowed
+region from :func:`tendril.helices.contact.contact_branches` and
+:func:`~tendril.helices.contact.allowed_region_polygon` (all three are importable from here too).
 
 Conventions: scaled units of section 2.3 (lengths in L, curvature in 1/L, forces in EI1/L^2);
 for the paper's rods K = 1, so L = 1/K.  In 3-D drawings right-handed parts of a rod (Frenet
@@ -20,16 +24,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import ParameterError, check_real
-from ..helices.contact import XI_C, ContactLimit, contact_curve, optimal_helix
-from ..helices.equilibria import Helix
-from ..model.rod import Rod
-from ..orbits.base import RodOrbit
+from ..helices.contact import XI_C, allowed_region_polygon, contact_branches, contact_curve, optimal_helix
+from ..helices.equilibria import ellipse_points
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
     from ..geometry.frame import Shape
     from ..geometry.mesh import TubeMesh
+    from ..helices.contact import ContactLimit
+    from ..helices.equilibria import Helix
+    from ..model.rod import Rod
+    from ..model.solution import RodSolution
 
 __all__ = [
     "RIGHT_COLOR", "LEFT_COLOR", "NEUTRAL_COLOR", "PAPER_RC", "paper_style", "ellipse_points", "plot_ellipse",
@@ -72,13 +78,6 @@ def _axes(ax: Axes | None, projection: str | None = None) -> Axes:
 
 # --- helices and the ellipse (50) ---------------------------------------------------------------
 
-def ellipse_points(rod: Rod, n: int = 400, *, upper_only: bool = False) -> tuple[NDArray, NDArray]:
-    """(kappa, tau) on the ellipse (50), (kappa - K/2)^2 + Gamma tau^2 = K^2/4, of the asymptotic
-    helices: kappa = K(1 + cos t)/2, tau = K sin t/(2 sqrt Gamma); t in [0, pi] for tau >= 0."""
-    t = np.linspace(0.0, math.pi if upper_only else 2.0 * math.pi, int(n))
-    return 0.5 * rod.K * (1.0 + np.cos(t)), 0.5 * rod.K * np.sin(t) / math.sqrt(rod.Gamma)
-
-
 def plot_ellipse(rod: Rod, ax: Axes | None = None, *, upper_only: bool = False, **kw: Any) -> Axes:
     """The ellipse (50) of asymptotic helices in the kappa-tau plane (Fig. 8)."""
     ax = _axes(ax)
@@ -92,28 +91,14 @@ def plot_helices_vs_tension(helices: Sequence[Helix], quantity: str, ax: Axes | 
                             **kw: Any) -> Axes:
     """Curvature or torsion of asymptotic helices against their tension (Fig. 9)."""
     if quantity not in ("curvature", "torsion"):
-        raise ParameterError(f"quantity = {quantity!r} is not a known option; choose 'curvature' or 'torsion'")
+        raise ParameterError(f"quantity = {quantity!r} is not a known option; "
+                             "choose 'curvature' or 'torsion'")
     ax = _axes(ax)
     ax.plot([h.tension for h in helices], [getattr(h, quantity) for h in helices], **({"color": "k"} | kw))
     return ax
 
 
 # --- self-contact (section 3.4, ERRATA 16) ------------------------------------------------------
-
-def contact_branches(D: float, n: int = 400) -> dict[str, tuple[NDArray, NDArray, NDArray]]:
-    """The curve (82)-(83) for diameter D as two branches, each (xi', kappa, tau >= 0):
-    'valid' for xi' in (xi'_c, 2 pi) (distance minima, ERRATA 16) and 'maxima' for
-    xi' in (pi, xi'_c) (distance maxima, not a contact condition)."""
-    D = check_real("D", D, lo=0.0)
-    eps = 1e-9
-    u = 0.5 * (1.0 - np.cos(np.linspace(0.0, math.pi, int(n))))  # clustered at both ends
-    out = {}
-    for name, a, b in (("valid", XI_C, 2.0 * math.pi - 1e-4), ("maxima", math.pi + eps, XI_C)):
-        xi = a + (b - a) * u
-        k, t = contact_curve(D, xi)
-        out[name] = (xi, k, t)
-    return out
-
 
 def plot_contact_curve(D: float, ax: Axes | None = None, *, n: int = 400, tau_max: float | None = None,
                        label: str | None = None, **kw: Any) -> Axes:
@@ -134,26 +119,6 @@ def plot_contact_curve(D: float, ax: Axes | None = None, *, n: int = 400, tau_ma
     opt = optimal_helix(D)
     ax.plot([opt.kappa], [opt.tau], "o", color=color, ms=4.5, label="optimal helix")
     return ax
-
-
-def allowed_region_polygon(D: float, tau_max: float, n: int = 400) -> tuple[NDArray, NDArray]:
-    """Closed boundary (kappa, tau) of the helices allowed for diameter D with 0 <= tau <= tau_max
-    (Fig. 12b): kappa <= 2/D (72) above the optimal helix, left of the valid contact branch
-    xi' in (xi'_o, 2 pi) of (82)-(83) below it (ERRATA 16); the branch ends at the origin."""
-    D = check_real("D", D, lo=0.0)
-    tau_max = check_real("tau_max", tau_max, lo=0.0)
-    opt = optimal_helix(D)
-    k, t = contact_curve(D, np.linspace(opt.xi, 2.0 * math.pi, int(n)))
-    k[-1] = t[-1] = 0.0
-    if opt.tau <= tau_max:
-        k = np.concatenate([[0.0, 2.0 / D], k])
-        t = np.concatenate([[tau_max, tau_max], t])
-    else:  # the corner lies above the window: start where the branch crosses tau = tau_max
-        j = int(np.argmax(t <= tau_max))
-        kc = float(np.interp(tau_max, [t[j], t[j - 1]], [k[j], k[j - 1]]))
-        k = np.concatenate([[0.0, kc], k[j:]])
-        t = np.concatenate([[tau_max, tau_max], t[j:]])
-    return np.append(k, 0.0), np.append(t, tau_max)
 
 
 def plot_allowed_region(D: float, ax: Axes | None = None, *, tau_max: float, **kw: Any) -> Axes:
@@ -178,13 +143,13 @@ def plot_contact_limits(limits: Sequence[ContactLimit], quantity: str, ax: Axes 
 
 # --- orbits in the curvature-twist plane ----------------------------------------------------------
 
-def orbit_projection(orbit: RodOrbit, s: ArrayLike) -> tuple[NDArray, NDArray]:
+def orbit_projection(orbit: RodSolution, s: ArrayLike) -> tuple[NDArray, NDArray]:
     """(curvature sqrt(kappa1^2 + kappa2^2), twist density kappa3) of ``orbit`` at ``s`` (eq. (6))."""
     s = np.asarray(s, dtype=float)
     return np.asarray(orbit.curvature(s)), np.asarray(orbit.twist_density(s))
 
 
-def plot_orbit_projection(orbit: RodOrbit, s: ArrayLike, ax: Axes | None = None, **kw: Any) -> Axes:
+def plot_orbit_projection(orbit: RodSolution, s: ArrayLike, ax: Axes | None = None, **kw: Any) -> Axes:
     """An orbit projected on the curvature-twist plane (Figs. 15, 17, 20, 21); x: curvature."""
     ax = _axes(ax)
     k, t = orbit_projection(orbit, s)
@@ -245,8 +210,8 @@ def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes | None = None, *,
     Poly3DCollection so that they are depth-sorted together.  With ``horizontal`` the helix axis e3
     is drawn along the screen's horizontal (drawn coordinates (z, x, y)); the default camera looks
     at it from 28 degrees off the normal, at zero elevation, so that the axis stays horizontal and
-    the coils show; ``offsets`` shift each rod in drawn coordinates.  Call :func:`finish_rod_axes` afterwards (equal aspect, orthographic
-    camera, scale bar, zoom to fill).
+    the coils show; ``offsets`` shift each rod in drawn coordinates.  Call :func:`finish_rod_axes`
+    afterwards (equal aspect, orthographic camera, scale bar, zoom to fill).
     """
     from matplotlib.colors import to_rgb
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -302,7 +267,8 @@ def finish_rod_axes(ax: Axes, *, rect: Sequence[float] | None = None, scale_bar:
     if scale_bar:
         bar_y = lo[2] - 0.1 * max(span[1], span[2]) - 0.02 * span.max()
         x0 = lo[0]
-        ax.plot([x0, x0 + scale_bar], [lo[1], lo[1]], [bar_y, bar_y], color="k", lw=1.2, solid_capstyle="butt")
+        ax.plot([x0, x0 + scale_bar], [lo[1], lo[1]], [bar_y, bar_y], color="k", lw=1.2,
+                solid_capstyle="butt")
         bar = np.array([[x0, lo[1], bar_y], [x0 + scale_bar, lo[1], bar_y]])
         pts = np.concatenate([pts, bar])
         lo[2] = bar_y

@@ -1,0 +1,248 @@
+"""Section 7, perversions: computed perversions drawn as rods (Fig. 1, the curvature-to-writhe
+instability; Fig. 2, a telephone cord; Fig. 22, the family for several tensions), the family of
+perversions in the curvature-twist plane (Fig. 21), and :func:`perversion_picture`, one computed
+perversion drawn for ``tendril perversion --out``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..geometry.frame import default_half_length, rod_shape
+from ..geometry.thickness import max_diameter
+from ..helices.equilibria import asymptotic_helix, ellipse_points, tension_of_kappa
+from ..model.rod import Rod
+from ..model.solution import RodSolution
+from ..orbits.base import RodOrbit
+from ._common import (
+    _UNITS,
+    ONE_COL,
+    PAPER_ROD,
+    ROD_DIAMETER,
+    TWO_COL,
+    FigureData,
+    _figure,
+    _handedness_key,
+    _need,
+    _new_figure,
+    _orbit_data,
+    _orbit_grid,
+    _ring_grid,
+    _rod_params,
+    _save,
+    _shape_series,
+    _stacked_rods,
+)
+from .plotting import PAPER_RC, finish_rod_axes, orbit_projection, plot_ellipse, plot_rods
+
+
+class _StraightOrbit(RodSolution):
+    """The straight untwisted rod under tension T, X = (0, 0, T, 0, 0, 0) (section 4), the top rod
+    of Fig. 1.  It has no coils and no asymptotic helix; the windows around it are sized in turns
+    of the stress-free ring, 2 pi/K."""
+
+    def __init__(self, rod: Rod, tension: float) -> None:
+        self.rod = rod
+        self.tension = tension
+        self.state = np.array([0.0, 0.0, tension, 0.0, 0.0, 0.0])
+
+    @property
+    def turn_length(self) -> float:
+        return 2.0 * math.pi / self.rod.K
+
+    def evaluate(self, s: ArrayLike) -> NDArray:
+        s = np.asarray(s, dtype=float)
+        return np.broadcast_to(self.state, s.shape + (6,)).copy()
+
+
+@_figure
+def figure_1(*, quick: bool = False) -> tuple[Any, FigureData]:
+    """Fig. 1: the curvature-to-writhe instability as computed rods of equal arclength: the straight
+    rod at T_c = K^2/Gamma, and perversions at mu = -0.1 (T = 1.112) and T = 0.5; right-handed
+    parts red, left-handed blue (K = 1, Lambda = 1, Gamma = 3/4, D = 0.4)."""
+    pv = _need("perversion", ["solve_perversion"], 1)
+    rod = PAPER_ROD
+    S = 36.0
+    orbits = [_StraightOrbit(rod, rod.critical_tension), pv.solve_perversion(rod, mu=-0.1),
+              pv.solve_perversion(rod, 0.5)]
+    shapes = [rod_shape(o, _ring_grid(o, S, quick)) for o in orbits]
+    data = FigureData(1, "Curvature-to-writhe instability: straight rod, perversions at lower tension",
+                      _rod_params(rod) | {"D": ROD_DIAMETER, "arclength": 2 * S}, [
+                          _UNITS, "centerline x, y, z (helix axis e3); "
+                          "handedness: sign of the Frenet torsion"])
+    labels = []
+    for name, sh in zip(("straight rod", "perversion mu = -0.1", "perversion T = 0.5"), shapes, strict=True):
+        T = float(sh.force[2])
+        _shape_series(data, name, sh, T=T)
+        labels.append(rf"$T=T_c={T:.3g}$ (straight)" if name == "straight rod" else rf"$T={T:.3g}$")
+    fig = _new_figure(TWO_COL, 2.0)
+    _stacked_rods(fig, shapes, labels, diameter=ROD_DIAMETER, gap=4.0, scale_bar=5.0, rods_width=0.76)
+    fig.text(0.975, 0.62, "decreasing $T$", rotation=-90, ha="center", va="center", fontsize=7)
+    fig.patches.append(_arrow(fig, (0.95, 0.92), (0.95, 0.32)))
+    return fig, data
+
+
+def _arrow(fig: Any, start: tuple[float, float], end: tuple[float, float]) -> Any:
+    from matplotlib.patches import FancyArrowPatch
+
+    return FancyArrowPatch(start, end, transform=fig.transFigure, arrowstyle="-|>", mutation_scale=9,
+                           lw=0.8, color="0.3")
+
+
+@_figure
+def figure_2(*, quick: bool = False) -> tuple[Any, FigureData]:
+    """Fig. 2 (a photograph of a telephone cord in the paper): a computed perversion at low tension
+    T = 0.3 drawn with 90 % of the largest diameter that does not touch itself
+    (:func:`tendril.rod_contact.max_diameter`), K = 1, Lambda = 1, Gamma = 3/4."""
+    pv = _need("perversion", ["solve_perversion"], 2)
+    rod = PAPER_ROD
+    T = 0.3
+    orbit = pv.solve_perversion(rod, T)
+    thick = max_diameter(orbit, ds=0.1 if quick else 0.05)
+    D = 0.9 * thick.diameter
+    S = default_half_length(orbit, 4.0)
+    shape = rod_shape(orbit, _ring_grid(orbit, S, quick, D))
+    data = FigureData(2, "A perversion at low tension drawn as a telephone cord",
+                      _rod_params(rod) | {"T": T, "D": D, "largest admissible D": thick.diameter}, [
+                          _UNITS, f"largest admissible diameter set by {thick.active} "
+                          f"(s1 = {thick.s1:.6g}, s2 = {thick.s2:.6g})"])
+    _shape_series(data, "centerline", shape)
+    fig = _new_figure(TWO_COL, 1.6)
+    ax = fig.add_axes([0, 0, 1, 1], projection="3d")
+    plot_rods([shape], D, ax, sides=16 if quick else 28)
+    finish_rod_axes(ax, rect=[0.0, 0.0, 1.0, 1.0], scale_bar=5.0, scale_label="5 L", figure_height=True)
+    fig.text(0.5, 0.02, rf"$T={T:g}$, $D={D:.2f}\,L$ (90 % of the largest diameter without self-contact)",
+             ha="center", va="bottom", fontsize=7)
+    _handedness_key(fig, y=0.02)
+    return fig, data
+
+
+def _family_kappas(quick: bool) -> np.ndarray:
+    return np.linspace(0.1, 0.9, 5 if quick else 13)
+
+
+@_figure
+def figure_21(*, quick: bool = False) -> tuple[Any, FigureData]:
+    """Fig. 21: the family of perversions projected on the curvature-twist plane, with the ellipse
+    (50) of their asymptotic helices; the member at mu = -0.1 (Fig. 20) drawn thick
+    (K = 1, Lambda = 1, Gamma = 3/4)."""
+    fam_mod = _need("family", ["perversion_family"], 21)
+    rod = PAPER_ROD
+    T_ref = asymptotic_helix(rod, mu=-0.1).tension
+    tensions = np.sort(np.concatenate([[tension_of_kappa(rod, k) for k in _family_kappas(quick)], [T_ref]]))
+    fam = fam_mod.perversion_family(rod, tensions)
+    data = FigureData(21, "Family of perversions in the curvature-twist plane", _rod_params(rod), [
+        _UNITS, "series 'members': one row per member (the table of tendril.family; _0: at the symmetry "
+        "point s = 0); series 'orbit ...': curvature sqrt(kappa1^2 + kappa2^2) and twist density kappa3 "
+        "along s"])
+    fig = _new_figure(ONE_COL + 0.8, 3.2, layout="constrained")
+    ax = fig.add_subplot()
+    ek, et = ellipse_points(rod, 400)
+    ax.plot(ek, et, color="0.55", ls="--", lw=0.9, label="ellipse (50)")
+    cmap = _cmap("viridis")
+    for i in range(len(fam)):
+        m = fam[i]
+        h = m.helix
+        curv, tw = _orbit_data(data, m, _orbit_grid(m), f"orbit mu = {h.mu:.6f}")
+        thick = abs(h.tension - T_ref) <= 1e-9 * T_ref
+        color = "k" if thick else cmap(h.curvature / rod.K)
+        ax.plot(curv, tw, color=color, lw=1.6 if thick else 0.7, zorder=3 if thick else 2,
+                label=r"$\mu=-0.1$ (Fig. 20)" if thick else None)
+        ax.plot([h.curvature] * 2, [h.torsion, -h.torsion], "o", color=color, ms=2.2)
+    data.add("members", **{k: fam.table[k] for k in ("T", "mu", "kappa", "tau", "kappa1_0", "kappa2_0",
+                                                        "curvature_0", "width", "drift", "method")})
+    ax.set_xlabel(r"curvature $\sqrt{\kappa_1^2+\kappa_2^2}$ [$1/L$]")
+    ax.set_ylabel(r"twist density $\kappa_3$ [$1/L$]")
+    ax.set_xlim(0.0, 1.2)
+    ax.set_ylim(-0.8, 0.8)
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, fontsize=7, frameon=False)
+    sm = _scalar_mappable(cmap, 0.0, rod.K)
+    cb = fig.colorbar(sm, ax=ax, label=r"asymptotic curvature $\kappa$ of the member [$1/L$]", shrink=0.8)
+    cb.solids.set_rasterized(False)  # keep the PDF all vector
+    ax.text(0.86, 0.0, f"{len(fam)} members\n" + r"$K=1,\ \Lambda=1$" + "\n" + r"$\Gamma=3/4$", ha="center",
+            va="center", fontsize=7)
+    return fig, data
+
+
+def _cmap(name: str) -> Any:
+    import matplotlib
+
+    return matplotlib.colormaps[name].resampled(256)
+
+
+def _scalar_mappable(cmap: Any, lo: float, hi: float) -> Any:
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    return ScalarMappable(norm=Normalize(lo, hi), cmap=cmap)
+
+
+@_figure
+def figure_22(*, quick: bool = False) -> tuple[Any, FigureData]:
+    """Fig. 22: perversions of the family for several tensions drawn as rods of equal arclength
+    (K = 1, Lambda = 1, Gamma = 3/4, D = 0.4); right-handed parts red, left-handed blue."""
+    pv = _need("perversion", ["solve_perversion"], 22)
+    rod = PAPER_ROD
+    kappas = (0.2, 0.5, 0.8) if quick else (0.15, 0.3, 0.45, 0.6, 0.75, 0.9)
+    S = 40.0
+    data = FigureData(22, "Family of perversions for varying tension", _rod_params(rod) | {
+        "D": ROD_DIAMETER, "arclength": 2 * S}, [_UNITS, "centerline x, y, z (helix axis e3)"])
+    shapes, labels = [], []
+    for k in kappas:
+        T = tension_of_kappa(rod, k)
+        orbit = pv.solve_perversion(rod, T)
+        sh = rod_shape(orbit, _ring_grid(orbit, S, quick))
+        shapes.append(sh)
+        _shape_series(data, f"perversion T = {T:.6f}", sh, T=T, kappa=k)
+        labels.append(rf"$T={T:.3f}$ ($\kappa={k:g}$)")
+    fig = _new_figure(TWO_COL, 3.0)
+    _stacked_rods(fig, shapes, labels, diameter=ROD_DIAMETER, gap=3.6, scale_bar=5.0, rods_width=0.82)
+    return fig, data
+
+
+# --- one perversion, for `tendril perversion --out` and the README's main job -----------------------
+
+def perversion_picture(orbit: RodOrbit, out_dir: str | Path, *, stem: str = "perversion",
+                       diameter: float = ROD_DIAMETER) -> tuple[Path, Path]:
+    """Draw one computed perversion: the rod as a shaded tube (right-handed part red, left-handed
+    blue), its orbit in the curvature-twist plane with the ellipse (50) and the helices X+-, and
+    curvature and twist density against arclength.  Writes ``stem``.png and ``stem``.pdf
+    atomically into ``out_dir`` and returns their paths."""
+    import matplotlib
+
+    h = orbit.helix
+    s_orbit = _orbit_grid(orbit)
+    S = default_half_length(orbit, 3.0)
+    out = Path(out_dir)
+    with matplotlib.rc_context(PAPER_RC):
+        fig = _new_figure(TWO_COL, 3.6)
+        ax3 = fig.add_axes([0.0, 0.62, 1.0, 0.32], projection="3d")
+        plot_rods([rod_shape(orbit, _ring_grid(orbit, S, False, diameter))], diameter, ax3)
+        finish_rod_axes(ax3, rect=[0.0, 0.62, 1.0, 0.32], scale_bar=5.0, scale_label="5 L")
+        _handedness_key(fig, x=0.99, y=0.60)
+        curv, tw = orbit_projection(orbit, s_orbit)
+        a = fig.add_axes([0.08, 0.12, 0.38, 0.44])
+        plot_ellipse(orbit.rod, a, color="0.5", ls="--", lw=0.8, label="ellipse (50)")
+        a.plot(curv, tw, color="k", lw=1.1, label="perversion")
+        a.plot([h.curvature] * 2, [h.torsion, -h.torsion], "*", color="k", ms=7, label=r"helices $X_\pm$")
+        a.set_xlabel(r"curvature $\sqrt{\kappa_1^2+\kappa_2^2}$ [$1/L$]")
+        a.set_ylabel(r"twist density $\kappa_3$ [$1/L$]")
+        a.legend(fontsize=6, loc="center right")
+        b = fig.add_axes([0.58, 0.12, 0.39, 0.44])
+        win = np.abs(s_orbit) <= S
+        b.plot(s_orbit[win], curv[win], color="k", lw=1.0, label="curvature")
+        b.plot(s_orbit[win], tw[win], color="0.45", lw=1.0, ls="-.", label=r"twist density $\kappa_3$")
+        b.axhline(0.0, color="0.8", lw=0.5)
+        b.set_xlabel(r"arclength $s$ [$L$]")
+        b.legend(fontsize=6, loc="center right")
+        r = orbit.rod
+        fig.text(0.5, 0.995, rf"Perversion at $T={h.tension:.4g}$ ($\mu={h.mu:.3g}$), $K={r.K:g}$, "
+                 rf"$\Lambda={r.Lambda:g}$, $\Gamma={r.Gamma:g}$; rod diameter {diameter:g} L",
+                 ha="center", va="top", fontsize=8)
+        png, pdf = out / f"{stem}.png", out / f"{stem}.pdf"
+        _save(fig, png, pdf)
+    return png, pdf
