@@ -6,6 +6,7 @@ import argparse
 import importlib
 import re
 import sys
+from typing import Any, NoReturn
 
 from ._validate import ConvergenceError, ParameterError
 from ._version import __version__
@@ -22,11 +23,11 @@ class _Parser(argparse.ArgumentParser):
     """One-line errors (exit code 2, no usage dump); negative numbers in any notation (-1e-10,
     -inf) are values, not options."""
 
-    def __init__(self, *args, **kwargs) -> None:
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
-    def error(self, message: str) -> None:
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

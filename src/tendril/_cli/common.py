@@ -5,15 +5,23 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
 from .._validate import ParameterError
 from ..model.rod import CrossSection, Rod
 
-__all__ = ["add_rod_options", "add_material_options", "add_tension_options", "tension_choice", "rod_from_args",
-           "emit", "to_jsonable"]
+__all__ = ["add_rod_options", "add_material_options", "add_tension_options", "TensionChoice", "tension_choice",
+           "rod_from_args", "emit", "to_jsonable"]
+
+
+class TensionChoice(TypedDict):
+    """The keywords ``tension``, ``mu``, ``kappa`` of asymptotic_helix / solve_perversion / HelixOrbit."""
+
+    tension: float | None
+    mu: float | None
+    kappa: float | None
 
 
 def add_rod_options(p: argparse.ArgumentParser) -> None:
@@ -43,10 +51,10 @@ def add_tension_options(p: argparse.ArgumentParser, *, default: str) -> None:
     g.add_argument("--kappa", type=float, help="asymptotic curvature in (0, K)")
 
 
-def tension_choice(args: argparse.Namespace, rod: Rod, *, default_mu: float | None = None) -> dict[str, float | None]:
+def tension_choice(args: argparse.Namespace, rod: Rod, *, default_mu: float | None = None) -> TensionChoice:
     """Keywords ``tension``, ``mu``, ``kappa`` for asymptotic_helix / solve_perversion from the options
     of :func:`add_tension_options`; with none given, ``mu = default_mu`` or else T = K^2/(2 Gamma)."""
-    choice = {"tension": args.tension, "mu": args.mu, "kappa": args.kappa}
+    choice: TensionChoice = {"tension": args.tension, "mu": args.mu, "kappa": args.kappa}
     if all(v is None for v in choice.values()):
         if default_mu is not None:
             choice["mu"] = default_mu
@@ -57,11 +65,10 @@ def tension_choice(args: argparse.Namespace, rod: Rod, *, default_mu: float | No
 
 def rod_from_args(args: argparse.Namespace) -> Rod:
     """The scaled rod, or the rod of the material options when they are given (SI)."""
-    mat = [getattr(args, k, None) for k in ("E", "poisson", "wire_diameter", "curvature")]
-    if any(v is not None for v in mat):
-        if any(v is None for v in mat):
+    E, nu, d, c = (getattr(args, k, None) for k in ("E", "poisson", "wire_diameter", "curvature"))
+    if any(v is not None for v in (E, nu, d, c)):
+        if E is None or nu is None or d is None or c is None:
             raise ParameterError("material input needs all of --E, --poisson, --wire-diameter, --curvature")
-        E, nu, d, c = mat
         return Rod.from_material(E=E, poisson=nu, section=CrossSection.circle(d), curvature=c)
     return Rod(K=args.K, Lambda=args.Lambda, Gamma=args.Gamma, tau0=getattr(args, "tau0", 0.0) or 0.0)
 

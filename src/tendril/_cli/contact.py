@@ -22,13 +22,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
-    si = rod.scales is not None
+    scales = rod.scales
+    si = scales is not None
     if args.diameter is None:
-        if not si:
+        if scales is None:
             raise ParameterError("--diameter is required (scaled units, D > 0) unless SI material input is given")
-        D = rod.scales.from_si(rod.scales.section.diameter, "length")
+        D = scales.from_si(scales.section.diameter, "length")
     else:
-        D = rod.scales.from_si(args.diameter, "length") if si else args.diameter
+        D = scales.from_si(args.diameter, "length") if scales is not None else args.diameter
     lim = contact.self_contact_limit(rod, D)
     opt = contact.optimal_helix(D)
     rows = {"diameter D (scaled)": D, "kappa_max": lim.kappa_max, "tau at kappa_max": lim.tau,

@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from typing import TYPE_CHECKING
 
 from .._validate import ParameterError
+
+if TYPE_CHECKING:  # tendril.figures needs matplotlib: imported only when the command runs
+    from ..figures import FigureResult
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,7 +43,7 @@ class _Progress:
         self.tty = sys.stderr.isatty()
         self.t0 = time.perf_counter()
 
-    def __call__(self, i: int, n: int, number: int, result: object) -> None:
+    def __call__(self, i: int, n: int, number: int, result: FigureResult | Exception | None) -> None:
         bar = "#" * round(20 * i / n) + "-" * (20 - round(20 * i / n))
         elapsed = time.perf_counter() - self.t0
         if result is None:

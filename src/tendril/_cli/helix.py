@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
     si = rod.scales is not None
     choice = tension_choice(args, rod)
-    if si and args.tension is not None:
+    if rod.scales is not None and args.tension is not None:
         choice["tension"] = rod.scales.from_si(args.tension, "force")
     h = asymptotic_helix(rod, **choice)
     rows = {

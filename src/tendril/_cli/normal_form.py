@@ -75,7 +75,7 @@ def _latex(args: argparse.Namespace) -> int:
         from ..normal_forms import symbolic
     except ImportError as e:
         raise ParameterError(f"--latex needs SymPy ({e}); install tendril[symbolic]") from None
-    rows = {}
+    rows: dict[str, str] = {}
     for sec, d in (("section 4", symbolic.derive_section4(args.order)), ("section 6", symbolic.derive_section6(args.order))):
         rows |= {f"{sec} {k}": v for k, v in d.latex().items()}
     emit(args, f"Normal forms, symbolic K, Lambda, Gamma, order {args.order} (LaTeX)", rows)

@@ -8,6 +8,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,6 +17,9 @@ from .._validate import ParameterError, check_real
 from .._version import __version__
 from ..orbits.perversion import METHODS, Perversion, solve_perversion
 from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice, to_jsonable
+
+if TYPE_CHECKING:
+    from ..geometry.thickness import SelfIntersection
 
 #: Largest number of written orbit points.
 MAX_POINTS = 2e6
@@ -79,7 +83,7 @@ def summary_rows(pv: Perversion) -> dict:
     }
 
 
-def _where(si) -> str:
+def _where(si: SelfIntersection | None) -> str:
     if si is None:
         return "none (the centerline does not pass through itself)"
     return f"at s = {si.s1:.6g} and s = {si.s2:.6g}, point {np.array2string(si.point, precision=4)}"

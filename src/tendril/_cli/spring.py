@@ -7,6 +7,7 @@ import math
 
 from .._validate import ParameterError, check_real
 from ..helices import springs
+from ..model.rod import Rod
 from .common import add_material_options, add_rod_options, emit, rod_from_args
 
 
@@ -28,18 +29,19 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
-    si = rod.scales is not None
+    scales = rod.scales
+    si = scales is not None
     if args.tau0:
         if si:
             raise ParameterError("--tau0 with SI material input is not supported; use scaled units")
         return _helical(args, rod)
     turn = 2 * math.pi / rod.K
     if args.tension is not None:
-        T = rod.scales.from_si(args.tension, "force") if si else args.tension
+        T = scales.from_si(args.tension, "force") if scales is not None else args.tension
         d = springs.perversion_spring_extension(rod, T)
     else:
         if args.extension is not None:
-            d = rod.scales.from_si(args.extension, "length") if si else args.extension
+            d = scales.from_si(args.extension, "length") if scales is not None else args.extension
         else:
             d = check_real("--fraction", args.fraction, lo=0.0, hi=1.0, lo_closed=True, hi_closed=True) * turn
         T = springs.perversion_spring_tension(rod, d)
@@ -53,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _helical(args: argparse.Namespace, rod) -> int:
+def _helical(args: argparse.Namespace, rod: Rod) -> int:
     if args.tension is not None:
         T = args.tension
         delta = springs.helical_spring_extension(rod, T)

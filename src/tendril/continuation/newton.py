@@ -45,14 +45,17 @@ class NewtonResult(NamedTuple):
 
 @dataclass(frozen=True, eq=False)
 class Factored:
-    """An LU factorisation with the sign of the determinant and the reciprocal condition number
-    (1-norm estimate, LAPACK gecon); ``signed_rcond`` = sign * rcond lies in [-1, 1] and vanishes
-    where J becomes singular."""
+    """An LU factorisation of D J, with the sign of the determinant and the reciprocal condition
+    number of D J (1-norm estimate, LAPACK gecon); ``signed_rcond`` = sign * rcond lies in [-1, 1]
+    and vanishes where J becomes singular.  D = 1 or, for the Newton corrector, the row
+    equilibration 1/max|row| (so that equations of very different sizes, such as a shooting
+    residual that grows like e^{sigma q} beside the arclength row, do not look singular)."""
 
     lu: Any
     piv: Any
     sign: float
     rcond: float
+    row_scale: Any
 
     @property
     def signed_rcond(self) -> float:
@@ -61,10 +64,10 @@ class Factored:
     def solve(self, b: Array) -> Array:
         from scipy.linalg import lu_solve
 
-        return np.asarray(lu_solve((self.lu, self.piv), b, check_finite=False), dtype=float)
+        return np.asarray(lu_solve((self.lu, self.piv), self.row_scale * b, check_finite=False), dtype=float)
 
 
-def factor(J: Array) -> Factored | None:
+def factor(J: Array, *, equilibrate: bool = False) -> Factored | None:
     """LU of the square matrix J, or None when J is singular to working precision (a zero pivot or a
     reciprocal condition number below n eps) or not finite."""
     from scipy.linalg import LinAlgWarning, get_lapack_funcs, lu_factor
@@ -72,6 +75,13 @@ def factor(J: Array) -> Factored | None:
     if not np.all(np.isfinite(J)):
         return None
     n = J.shape[0]
+    scale = np.ones(n)
+    if equilibrate:  # for the corrector; the branch-point test keeps the unscaled determinant
+        top = np.max(np.abs(J), axis=1)
+        if np.any(top == 0.0):
+            return None
+        scale = 1.0 / top
+        J = J * scale[:, None]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", LinAlgWarning)
         lu, piv = lu_factor(J, check_finite=False)
@@ -84,7 +94,7 @@ def factor(J: Array) -> Factored | None:
         return None
     swaps = int(np.count_nonzero(piv != np.arange(n)))
     sign = float(np.prod(np.sign(d))) * (-1.0 if swaps % 2 else 1.0)
-    return Factored(lu, piv, sign, float(rcond))
+    return Factored(lu, piv, sign, float(rcond), scale)
 
 
 def correct(
@@ -130,7 +140,7 @@ def correct(
             J[:n, n] = Fp
             J[n] = w
             rhs = -np.append(F, float(w @ (x - x_ref)))
-        lu = factor(J)
+        lu = factor(J, equilibrate=True)
         if lu is None:
             return NewtonResult(x[:n], float(x[n]), it - 1, r, Status.SINGULAR)
         dx = lu.solve(rhs)

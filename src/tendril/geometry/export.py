@@ -18,6 +18,7 @@ from __future__ import annotations
 import io
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -28,6 +29,9 @@ from .._validate import ParameterError, check_real
 from ..model.solution import RodSolution
 from .frame import Shape
 from .mesh import TubeMesh, shape_of, tube_mesh
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["export_vtp", "export_obj", "export_stl", "FORMATS"]
 
@@ -77,7 +81,7 @@ def export_vtp(source: RodSolution | Shape, path: str | os.PathLike, *, diameter
 
 
 def export_obj(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
-               **mesh_options) -> Path:
+               **mesh_options: Any) -> Path:
     """Write the tube mesh of ``source`` as Wavefront OBJ with vertex normals; returns the path.
 
     ``source`` is a ready :class:`tendril.mesh.TubeMesh`, or an orbit/Shape meshed by
@@ -87,23 +91,27 @@ def export_obj(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, 
     mesh = _mesh(source, diameter, mesh_options)
     data = _trimesh(mesh).export(file_type="obj", include_normals=True, include_color=False,
                                  include_texture=False, header=None, digits=12)
+    if not isinstance(data, str):  # trimesh's export() may return str, bytes or dict; OBJ is text
+        raise TypeError(f"trimesh exported OBJ as {type(data).__name__}, expected str")
     with atomic_path(path) as tmp:
         tmp.write_text(data)
     return Path(path)
 
 
 def export_stl(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
-               **mesh_options) -> Path:
+               **mesh_options: Any) -> Path:
     """Write the tube mesh of ``source`` as binary STL; returns the path (arguments as
     :func:`export_obj`)."""
     mesh = _mesh(source, diameter, mesh_options)
     data = _trimesh(mesh).export(file_type="stl")
+    if not isinstance(data, bytes):  # trimesh's export() may return str, bytes or dict; binary STL is bytes
+        raise TypeError(f"trimesh exported STL as {type(data).__name__}, expected bytes")
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)
 
 
-def _mesh(source: RodSolution | Shape | TubeMesh, diameter: float | None, options: dict) -> TubeMesh:
+def _mesh(source: RodSolution | Shape | TubeMesh, diameter: float | None, options: dict[str, Any]) -> TubeMesh:
     if isinstance(source, TubeMesh):
         if diameter is not None or options:
             raise ParameterError("a TubeMesh is written as it is; give diameter and mesh options only "
@@ -114,7 +122,7 @@ def _mesh(source: RodSolution | Shape | TubeMesh, diameter: float | None, option
     return tube_mesh(source, diameter, **options)
 
 
-def _trimesh(mesh: TubeMesh):
+def _trimesh(mesh: TubeMesh) -> trimesh.Trimesh:
     try:
         import trimesh
     except ImportError:  # pragma: no cover - depends on the installation

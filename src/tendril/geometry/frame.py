@@ -366,7 +366,7 @@ def _placement(f: NDArray, m: NDArray, Fn: float) -> tuple[NDArray, NDArray]:
     p0 = F x m/|F|^2 of the central axis of the wrench (F, m) closest to x(0) = 0."""
     p0 = np.cross(f, m) / Fn
     radial = -p0 - np.dot(-p0, f) * f  # x(0) - p0 projected normal to the axis
-    if np.linalg.norm(radial) <= 1e-12 * max(1.0, np.linalg.norm(m) / Fn):
+    if np.linalg.norm(radial) <= 1e-12 * max(1.0, float(np.linalg.norm(m)) / Fn):
         radial = np.eye(3)[int(np.argmin(np.abs(f)))]  # x(0) on the axis: any normal direction
         radial = radial - np.dot(radial, f) * f
     u1 = radial / np.linalg.norm(radial)

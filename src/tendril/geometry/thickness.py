@@ -113,7 +113,7 @@ def max_diameter(orbit: RodSolution, s_range: tuple[float, float] | None = None,
     contacts = double_critical_pairs(shape, min(r, hi - lo))
     best = contacts[0] if contacts else None
     cd = best.distance if best else math.inf
-    if cd < curv_d:
+    if best is not None and cd < curv_d:  # without a contact cd = inf: never below curv_d
         active, s1, s2 = "contact", best.s1, best.s2
     else:
         active, s1, s2 = "curvature", s_k, s_k

@@ -24,7 +24,8 @@ from ..model.rod import Rod, check_rod
 from .equilibria import _newton_bracketed, tension_of_kappa
 
 __all__ = ["XI_C", "contact_curve", "turn_contact_distance", "is_admissible", "OptimalHelix",
-           "optimal_helix", "critical_diameter", "ContactLimit", "self_contact_limit"]
+           "optimal_helix", "critical_diameter", "ContactLimit", "self_contact_limit", "contact_branches",
+           "allowed_region_polygon"]
 
 XI_C = 4.493409457909064  # root of tan x = x in (pi, 3 pi/2)
 _RATIO_MAX = -math.sin(XI_C) / XI_C  # largest tau^2/kappa^2 with a distance minimum on the next turn
@@ -194,3 +195,40 @@ def self_contact_limit(rod: Rod, D: float) -> ContactLimit:
         return ContactLimit(D=D, kappa_max=k, tau=tau, tension_min=T, active="turn contact")
     tau = math.sqrt(k * (K - k) / G)
     return ContactLimit(D=D, kappa_max=k, tau=tau, tension_min=tension_of_kappa(rod, k), active=active)
+
+
+def contact_branches(D: float, n: int = 400) -> dict[str, tuple[NDArray, NDArray, NDArray]]:
+    """The contact curve (82)-(83) for diameter D as two branches of ``n`` points each, each
+    (xi', kappa, tau >= 0), with xi' clustered at both ends of its range (section 3.4, Fig. 12a):
+    'valid' for xi' in (xi'_c, 2 pi), the distance minima on which the turns touch (ERRATA 16),
+    and 'maxima' for xi' in (pi, xi'_c), the distance maxima (no contact condition)."""
+    D = check_real("D", D, lo=0.0)
+    eps = 1e-9
+    u = 0.5 * (1.0 - np.cos(np.linspace(0.0, math.pi, int(n))))  # clustered at both ends
+    out = {}
+    for name, a, b in (("valid", XI_C, 2.0 * math.pi - 1e-4), ("maxima", math.pi + eps, XI_C)):
+        xi = a + (b - a) * u
+        k, t = contact_curve(D, xi)
+        out[name] = (xi, k, t)
+    return out
+
+
+def allowed_region_polygon(D: float, tau_max: float, n: int = 400) -> tuple[NDArray, NDArray]:
+    """Closed boundary (kappa, tau) of the helices allowed for a rod of diameter D with
+    0 <= tau <= tau_max (section 3.4, Fig. 12b): kappa <= 2/D (72) above the optimal helix, and
+    left of the valid contact branch xi' in (xi'_o, 2 pi) of (82)-(83) below it (ERRATA 16),
+    ``n`` points on the branch, which ends at the origin (xi' = 2 pi)."""
+    D = check_real("D", D, lo=0.0)
+    tau_max = check_real("tau_max", tau_max, lo=0.0)
+    opt = optimal_helix(D)
+    k, t = contact_curve(D, np.linspace(opt.xi, 2.0 * math.pi, int(n)))
+    k[-1] = t[-1] = 0.0
+    if opt.tau <= tau_max:
+        k = np.concatenate([[0.0, 2.0 / D], k])
+        t = np.concatenate([[tau_max, tau_max], t])
+    else:  # the corner lies above the window: start where the branch crosses tau = tau_max
+        j = int(np.argmax(t <= tau_max))
+        kc = float(np.interp(tau_max, [t[j], t[j - 1]], [k[j], k[j - 1]]))
+        k = np.concatenate([[0.0, kc], k[j:]])
+        t = np.concatenate([[tau_max, tau_max], t[j:]])
+    return np.append(k, 0.0), np.append(t, tau_max)

@@ -8,6 +8,7 @@ T -> 0 (kappa -> K) or T -> K^2/Gamma (kappa -> 0).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,7 @@ from .._validate import ParameterError, check_real
 from ..model.rod import Rod, check_rod
 
 __all__ = ["Helix", "helix_state", "asymptotic_helix", "T_star", "kappa_of_tension",
-           "tension_of_kappa", "spectrum_coefficients"]
+           "tension_of_kappa", "spectrum_coefficients", "ellipse_points"]
 
 
 def helix_state(rod: Rod, kappa: float, tau: float) -> NDArray:
@@ -92,7 +93,7 @@ def _diff_of_products(a: float, b: float, c: float, d: float) -> float:
     return (p - q) + (e - f)
 
 
-def _newton_bracketed(p, lo: float, hi: float, x: float) -> float:
+def _newton_bracketed(p: Callable[[float], tuple[float, float]], lo: float, hi: float, x: float) -> float:
     """Newton's method on a monotone function with sign change on [lo, hi], bisection fallback."""
     flo = p(lo)[0]
     x = min(max(x, lo), hi)
@@ -295,3 +296,13 @@ def T_star(rod: Rod) -> float:
     i = idx[0]
     ksr = brentq(lambda k: _discriminant(rod, k, K - k), ks[i], ks[i + 1], xtol=1e-16, rtol=1e-15)
     return tension_of_kappa(rod, ksr)
+
+
+def ellipse_points(rod: Rod, n: int = 400, *, upper_only: bool = False) -> tuple[NDArray, NDArray]:
+    """``n`` points (kappa, tau) on the ellipse (50) of the asymptotic helices of a perversion,
+    (kappa - K/2)^2 + Gamma tau^2 = K^2/4 (section 3.2, Fig. 8), parametrised by the angle t as
+    kappa = K (1 + cos t)/2, tau = K sin t/(2 sqrt Gamma): t in [0, 2 pi] for the whole ellipse
+    (X+ above the kappa axis, X- below it), t in [0, pi] (tau >= 0) with ``upper_only``."""
+    check_rod(rod)
+    t = np.linspace(0.0, math.pi if upper_only else 2.0 * math.pi, int(n))
+    return 0.5 * rod.K * (1.0 + np.cos(t)), 0.5 * rod.K * np.sin(t) / math.sqrt(rod.Gamma)

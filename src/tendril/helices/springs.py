@@ -22,7 +22,7 @@ import math
 from scipy.optimize import brentq
 
 from .._validate import ParameterError, check_real
-from ..model.rod import Rod, check_rod
+from ..model.rod import Rod, Scales, check_rod
 from .equilibria import asymptotic_helix
 
 __all__ = [
@@ -134,7 +134,7 @@ def helical_hooke_constant_si(rod: Rod) -> float:
     return s.EI1 * helical_hooke_constant(rod) / s.length_m**2
 
 
-def _scales(rod: Rod):
+def _scales(rod: Rod) -> Scales:
     if rod.scales is None:
         raise ParameterError("this Rod has no SI scales; build it with Rod.from_material(...)")
     return rod.scales

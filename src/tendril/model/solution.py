@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,8 +42,14 @@ class RodSolution(ABC):
     """
 
     rod: Rod
-    tension: float
     domain: tuple[float, float] = (-math.inf, math.inf)
+
+    if TYPE_CHECKING:  # for type checkers only (a read-only property or an attribute in subclasses)
+
+        @property
+        @abstractmethod
+        def tension(self) -> float:
+            """|F|, constant along the solution by (24)."""
 
     @abstractmethod
     def evaluate(self, s: ArrayLike) -> NDArray:

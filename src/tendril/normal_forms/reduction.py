@@ -23,6 +23,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol, cast
 
 import numpy as np
 from numpy.polynomial import Polynomial
@@ -46,7 +47,22 @@ METHODS = ("auto", "symmetric", "normal-form")
 _SIGMA_MAX = 19.0  # tanh(19) = 1 - 6e-17: beyond it the orbit is its fixed point to rounding
 
 
-def _peval(poly: dict, *v: NDArray) -> NDArray:
+class _TerminalEvent(Protocol):
+    """An event function of scipy.integrate.solve_ivp that ends the integration (``terminal``)."""
+
+    terminal: bool
+
+    def __call__(self, t: float, y: NDArray, /) -> float: ...
+
+
+def _terminal(event: Callable[[float, NDArray], float]) -> _TerminalEvent:
+    """Decorator: mark ``event`` terminal, the function attribute solve_ivp reads."""
+    ev = cast(_TerminalEvent, event)
+    ev.terminal = True
+    return ev
+
+
+def _peval(poly: dict, *v: float | NDArray) -> NDArray:
     """Evaluate a generated polynomial {exponents: coefficient} at the variables v."""
     out = np.zeros(np.broadcast(*v).shape)
     for exps, c in poly.items():
@@ -180,7 +196,7 @@ class ApproximatePerversion(RodOrbit):
         self.diagnostics = self._diagnose()
 
     # ------------------------------------------------------------------ the reduced orbit
-    def _reduced_orbit(self) -> tuple[float, float, Callable[[NDArray], NDArray]]:
+    def _reduced_orbit(self) -> tuple[float, float, Callable[[ArrayLike], NDArray]]:
         """psi, x* and r(u) with dx/ds = (x^2 - x*^2) r(x^2) on the heteroclinic (x decreasing)."""
         mu, nf = self.mu, self._polys["nf"]
         if self.method == "symmetric":
@@ -190,7 +206,7 @@ class ApproximatePerversion(RodOrbit):
                 raise self._no_helix(psi)
             u_star = psi / a
 
-            def r_sym(u: NDArray) -> NDArray:  # (112), ERRATA 22: y^2 = alpha (e^{bv} - 1 - bv)/b^2, v = u - u*
+            def r_sym(u: ArrayLike) -> NDArray:  # (112), ERRATA 22: y^2 = alpha (e^{bv} - 1 - bv)/b^2, v = u - u*
                 return np.sqrt(a * _phi2(b * (np.asarray(u) - u_star)))
 
             return psi, math.sqrt(u_star), r_sym
@@ -201,7 +217,8 @@ class ApproximatePerversion(RodOrbit):
             q[(bx - 1) // 2] += float(c) * mu**a_mu
         psi = -q[0]
         qp = Polynomial(q)
-        roots = [z.real for z in qp.roots() if abs(z.imag) <= 1e-12 * abs(z) and z.real > 0]
+        roots = [float(z.real) for z in np.asarray(qp.roots(), dtype=complex)
+                 if abs(z.imag) <= 1e-12 * abs(z) and z.real > 0]
         if not psi > 0 or not roots:
             raise self._no_helix(psi)
         u_star = min(roots, key=lambda z: abs(z - psi / q[1]))  # the branch of (108)
@@ -211,7 +228,7 @@ class ApproximatePerversion(RodOrbit):
             raise ParameterError(f"mu = {mu:.6g} is out of range for the order-{self.order} normal form: it has "
                                  "no heteroclinic orbit there; valid range: mu closer to 0 (T near K^2/Gamma)")
 
-        def r_nf(u: NDArray) -> NDArray:
+        def r_nf(u: ArrayLike) -> NDArray:
             return np.sqrt(w_poly(np.asarray(u)))
 
         return psi, math.sqrt(u_star), r_nf
@@ -221,7 +238,7 @@ class ApproximatePerversion(RodOrbit):
             f"mu = {self.mu:.6g} is out of range for the normal form: psi = {psi:.6g} <= 0, so it has no "
             f"helices; valid range: mu < 0 close to 0 (T close to K^2/Gamma = {self.rod.critical_tension:.6g})")
 
-    def _integrate_sigma(self):
+    def _integrate_sigma(self) -> Callable[[ArrayLike], NDArray]:
         """sigma(s) for x = -x* tanh(sigma): d sigma/ds = x* r(x*^2 tanh^2 sigma), sigma(0) = 0."""
         xs = self.x_star
 
@@ -229,10 +246,10 @@ class ApproximatePerversion(RodOrbit):
             t = np.tanh(np.minimum(sig, _SIGMA_MAX))
             return xs * self._r(xs * xs * t * t)
 
+        @_terminal
         def stop(_s: float, sig: NDArray) -> float:
             return sig[0] - _SIGMA_MAX
 
-        stop.terminal = True
         span = 10.0 * _SIGMA_MAX * self.decay_length
         sol = solve_ivp(f, (0.0, span), [0.0], method="DOP853", rtol=1e-13, atol=1e-15, events=stop,
                         dense_output=True)
@@ -240,7 +257,7 @@ class ApproximatePerversion(RodOrbit):
             raise ConvergenceError(f"the orbit integration did not reach sigma = {_SIGMA_MAX} by s = {span:.3g} "
                                    f"({sol.message}); the normal form is not valid at mu = {self.mu:.6g}, try mu "
                                    "closer to 0")
-        self.s_core = float(sol.t_events[0][0])
+        self._s_core = float(sol.t_events[0][0])
         return sol.sol
 
     def _sigma_of(self, s: NDArray) -> NDArray:
@@ -276,6 +293,11 @@ class ApproximatePerversion(RodOrbit):
         F3 = 0.5 * (self._I1 - k1 * k1 - rod.Lambda * k2 * k2 - rod.Gamma * k3 * k3)
         F1 = -(rod.Lambda * F2 * k2 + rod.Gamma * F3 * k3) / (k1 - rod.K)
         return np.stack([F1, F2, F3, k1, k2, k3], axis=-1)
+
+    @property
+    def s_core(self) -> float:
+        """Where the approximate orbit is handed over to its exponential tail (the event of (117))."""
+        return self._s_core
 
     def evaluate(self, s: ArrayLike) -> NDArray:
         """Approximate state X(s): shape (6,) for a scalar, (n, 6) for n values (any s)."""

@@ -324,7 +324,8 @@ def _transformed(field: list[PolyElement], P: list[PolyElement], W: Sequence[int
     return w
 
 
-def _qq_solve_setup(M: list[list], rows: int, row_order: Sequence[int], col_order: Sequence[int]):
+def _qq_solve_setup(M: list[list], rows: int, row_order: Sequence[int],
+                    col_order: Sequence[int]) -> tuple[list[int], list[int], DomainMatrix]:
     """Complement and basic columns for M p + E n = r (see :func:`_normal_form`); M over QQ.
 
     Returns the complement rows, the basic P columns and the inverse of [M_basic | E_complement]

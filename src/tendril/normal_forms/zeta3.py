@@ -20,6 +20,7 @@ transform (125), H2 (123) and S (ERRATA 24), using the generated section-6 polyn
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,7 +35,7 @@ from ..model.kirchhoff import rhs as kirchhoff_rhs
 from ..model.rod import Rod
 from ..orbits.base import RodOrbit
 from . import _generated as _gen
-from .reduction import _peval, normal_form_coefficients
+from .reduction import _peval, _terminal, normal_form_coefficients
 
 __all__ = ["rhs", "m_integrals", "level", "theta", "explicit_orbit", "fixed_points", "LevelSet",
            "classify_level", "heteroclinic_level", "Zeta3Orbit", "orbits_from", "periodic_orbit",
@@ -242,10 +243,10 @@ def _flow(p: float, start: NDArray, t_max: float, stop_y: bool) -> tuple[NDArray
     def f(_t: float, X: NDArray) -> NDArray:
         return rhs(X, p)
 
+    @_terminal
     def ev(_t: float, X: NDArray) -> float:
         return X[1]
 
-    ev.terminal = True
     sol = solve_ivp(f, (0.0, t_max), start, method="DOP853", rtol=1e-12, atol=1e-14,
                     events=ev if stop_y else None, dense_output=True, max_step=0.05)
     if not sol.success:
@@ -324,7 +325,7 @@ def _dtdtheta(tt: NDArray, c: float, h: float, a: float, b: float, p: float, m: 
     return out
 
 
-def _cumulative(th: NDArray, f) -> NDArray:
+def _cumulative(th: NDArray, f: Callable[[NDArray], NDArray]) -> NDArray:
     gx, gw = np.polynomial.legendre.leggauss(16)
     t0, t1 = th[:-1], th[1:]
     mids, half = 0.5 * (t0 + t1), 0.5 * (t1 - t0)
@@ -346,10 +347,10 @@ def heteroclinic_orbit(psi_tilde: float, branch: str = "small", *, delta: float 
     def f(_t: float, X: NDArray) -> NDArray:
         return rhs(X, p)
 
+    @_terminal
     def at0(_t: float, X: NDArray) -> float:
         return X[0]
 
-    at0.terminal = True
     sol = solve_ivp(f, (0.0, t_max), start, method="DOP853", rtol=1e-12, atol=1e-14, events=at0, dense_output=True)
     if not sol.t_events[0].size:
         raise ConvergenceError(f"the heteroclinic orbit did not reach x = 0 by t = {t_max}; try a larger t_max")

@@ -26,13 +26,21 @@ class RodOrbit(RodSolution):
     """
 
     helix: Helix
-    #: arclength of the non-helical core (0 for a helix) and half-length of the computed part
-    width: float = 0.0
-    s_core: float = 0.0
 
     @property
-    def tension(self) -> float:  # type: ignore[override]
+    def tension(self) -> float:
+        """|F|, the tension of the asymptotic helix."""
         return self.helix.tension
+
+    @property
+    def width(self) -> float:
+        """Arclength of the non-helical core (0 for a helix)."""
+        return 0.0
+
+    @property
+    def s_core(self) -> float:
+        """Half-length of the computed core, beyond which the orbit is its linear tail (0 for a helix)."""
+        return 0.0
 
     @property
     def turn_length(self) -> float:

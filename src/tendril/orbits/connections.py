@@ -531,7 +531,7 @@ def scan_connections(rod: Rod, tension: float | None = None, kind: str = "hetero
     return ConnectionScan(found, cands, M, len(us), complete)
 
 
-def _verify(srch: _Search, out, N: int, tol: float,
+def _verify(srch: _Search, out: tuple[float, float, float, float, int, NDArray, NDArray] | str, N: int, tol: float,
             found: list[Connection]) -> tuple[str, Connection | None]:
     """Check a Newton result (see the module docstring) and add it to ``found`` unless known."""
     if isinstance(out, str):

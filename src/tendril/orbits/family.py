@@ -16,6 +16,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -160,19 +161,20 @@ def perversion_family(rod: Rod, tensions: Sequence[float] | None = None, *, n: i
                              "for the tension family give tensions= or n=")
     if tensions is not None and n is not None:
         raise ParameterError("give either tensions or n, not both")
+    grid: NDArray
     if tensions is None:
         if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer))):
             raise ParameterError(f"n = {n!r} is not an integer; valid range: 2 <= n <= 100000")
         n = 200 if n is None else int(check_real("n", n, lo=2, hi=100_000, lo_closed=True, hi_closed=True))
         kappas = np.linspace(0.02 * rod.K, 0.98 * rod.K, n)
-        values = np.array([tension_of_kappa(rod, k) for k in kappas])
+        grid = np.array([tension_of_kappa(rod, k) for k in kappas])
     else:
-        values = np.asarray(tensions, dtype=float).ravel()
-        if values.size < 1:
+        grid = np.asarray(tensions, dtype=float).ravel()
+        if grid.size < 1:
             raise ParameterError("tensions is empty; give at least one tension in (0, K^2/Gamma)")
-    members = continue_family(values, lambda T: (rod, asymptotic_helix(rod, T)), method=method, tol=tol,
+    members = continue_family(grid, lambda T: (rod, asymptotic_helix(rod, T)), method=method, tol=tol,
                               progress=progress, throw=throw)
-    return Family(parameter, values, members, dense=dense)
+    return Family(parameter, grid, members, dense=dense)
 
 
 def _family_in_rod_parameter(rod: Rod, parameter: str, values: Sequence[float] | None, tension: float | None,
@@ -186,16 +188,21 @@ def _family_in_rod_parameter(rod: Rod, parameter: str, values: Sequence[float] |
     v = np.asarray(values, dtype=float).ravel()
     if v.size < 1:
         raise ParameterError("values is empty; give at least one value of the continued parameter")
-    rods = {float(x): replace(rod, **{parameter: float(x)}) for x in v}  # validates each value
+    rods = {float(x): _with(rod, parameter, float(x)) for x in v}  # validates each value
     for r in rods.values():
         r.require_perversion_regime("a perversion family")
 
     def member_of(x: float) -> tuple[Rod, Helix]:
-        r = rods[x] if x in rods else replace(rod, **{parameter: x})
+        r = rods[x] if x in rods else _with(rod, parameter, x)
         return r, asymptotic_helix(r, tension)
 
     members = continue_family(v, member_of, method=method, tol=tol, progress=progress, throw=throw)
     return Family(parameter, v, members, dense=dense)
+
+
+def _with(rod: Rod, parameter: str, value: float) -> Rod:
+    """``rod`` with ``parameter`` ("Gamma" or "Lambda") set to ``value`` (validated by Rod)."""
+    return replace(rod, Gamma=value) if parameter == "Gamma" else replace(rod, Lambda=value)
 
 
 def continue_family(values: NDArray, member_of: Callable[[float], tuple[Rod, Helix]], *, method: str = "auto",
@@ -241,7 +248,7 @@ def _table(members: Sequence[Perversion | Failure]) -> dict[str, NDArray]:
         rows.append((h.tension, h.mu, h.curvature, h.torsion, X0[3], X0[4], math.hypot(X0[3], X0[4]), pv.width,
                      pv.total_twist, pv.length_excess, pv.max_twist_density, pv.s_core, d.first_integral_drift,
                      d.end_distance, d.connection_residual, d.error_estimate, d.iterations, d.time_s, d.method))
-    cols = list(zip(*rows, strict=True)) if rows else [[] for _ in TABLE_COLUMNS]
+    cols: list[tuple[Any, ...]] = list(zip(*rows, strict=True)) if rows else [() for _ in TABLE_COLUMNS]
     table = {c: np.array(col, dtype=float) for c, col in zip(TABLE_COLUMNS[:-1], cols[:-1], strict=True)}
     table["method"] = np.array(cols[-1], dtype=str)
     return table

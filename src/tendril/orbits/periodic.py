@@ -33,6 +33,7 @@ branch member of that period is returned (I1 then differs from I1(X+)).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -44,7 +45,7 @@ from ..model.kirchhoff import R1R2, R2, first_integrals
 from ..model.rod import Rod, check_rod
 from ..model.solution import arclength
 from ..numerics.dense import Dense
-from ..numerics.shooting import integrate
+from ..numerics.shooting import Trajectory, integrate
 from .base import RodOrbit
 from .connections import DENSE_STEP
 
@@ -52,6 +53,9 @@ __all__ = ["FIXES", "PeriodicChain", "ChainDiagnostics", "ChainBranch", "periodi
            "chain_branch"]
 
 FIXES = ("I1", "kappa1")
+
+#: an extra condition on z = (kappa1(0), kappa2(0), q): its value and gradient
+_Condition = Callable[[NDArray], tuple[float, NDArray]]
 
 #: Branch members are resolved while the distance from the perversion, ~exp(-2 sigma q), is above this.
 BRANCH_FLOOR = 1e-9
@@ -147,7 +151,7 @@ class _Quarter:
     def x0(self, k: NDArray) -> NDArray:
         return np.array([0.0, 0.0, self.T, k[0], k[1], 0.0])
 
-    def shoot(self, z: NDArray, h_max: float = 1.0):
+    def shoot(self, z: NDArray, h_max: float = 1.0) -> tuple[NDArray, NDArray, Trajectory]:
         """(F2(q), kappa2(q)) for z = (kappa1(0), kappa2(0), q), its 2 x 3 Jacobian and the trajectory."""
         e = np.eye(6)
         W0 = np.concatenate([self.x0(z[:2]) - self.Xs, e[3], e[4]])
@@ -161,12 +165,13 @@ class _Quarter:
         J = np.array([[W[7], W[13], dW[1]], [W[10], W[16], dW[4]]])
         return G, J, tr
 
-    def solve(self, z: NDArray, cond, tol: float, *, dense: bool = False, max_iter: int = 30):
+    def solve(self, z: NDArray, cond: _Condition, tol: float, *, dense: bool = False,
+              max_iter: int = 30) -> tuple[NDArray, float, int, tuple[NDArray, NDArray]]:
         """Newton's method on (F2(q), kappa2(q), cond(z)) = 0; ``cond`` returns (value, gradient).
 
         Returns (z, residual, iterations, nodes) where, with ``dense``, the iteration is repeated
-        after convergence with steps <= DENSE_STEP and ``nodes`` = (s, Y) of that last integration
-        (the stored orbit is then exactly the verified one); otherwise nodes is None."""
+        after convergence with steps <= DENSE_STEP; ``nodes`` = (s, Y) of the last integration
+        (the stored orbit is then exactly the verified one)."""
         prev = math.inf
         h_max = 1.0
         for it in range(1, max_iter + 1):
@@ -176,7 +181,7 @@ class _Quarter:
             res = float(np.max(np.abs(F)))
             if res <= tol and (res <= 1e-3 * tol or res >= 0.25 * prev):
                 if not dense or h_max == DENSE_STEP:
-                    return z, res, it, ((tr.s, tr.Y) if dense else None)
+                    return z, res, it, (tr.s, tr.Y)
                 h_max, prev = DENSE_STEP, math.inf
                 continue
             prev = res
@@ -237,7 +242,7 @@ def _branch(rod: Rod, helix: Helix, Xh: NDArray, q_max: float | None, step: floa
         guess = zs[-1] + (zs[-1] - zs[-2]) * h / (zs[-2][2] - zs[-1][2]) if len(zs) >= 2 else zs[-1].copy()
         guess[2] = q
         try:
-            z = sh.solve(guess, lambda z, q=q: (z[2] - q, np.array([0.0, 0.0, 1.0])), tol)[0]
+            z = sh.solve(guess, _period(q), tol)[0]
         except ConvergenceError:
             z = None
         # the straight rod (kappa = 0) solves the conditions for every q, and the mirror branch
@@ -251,7 +256,12 @@ def _branch(rod: Rod, helix: Helix, Xh: NDArray, q_max: float | None, step: floa
     return ChainBranch(q=Z[:, 2].copy(), kappa=Z[:, :2].copy(), I1=I1, perversion_centre=Xh)
 
 
-def _condition(rod: Rod, helix: Helix, fix: str, Xh: NDArray):
+def _period(q: float) -> _Condition:
+    """The condition that fixes the quarter period at ``q``."""
+    return lambda z: (float(z[2] - q), np.array([0.0, 0.0, 1.0]))
+
+
+def _condition(rod: Rod, helix: Helix, fix: str, Xh: NDArray) -> _Condition:
     if fix == "I1":
         I1s = float(helix.invariants[0])
         return lambda z: (z[0] ** 2 + rod.Lambda * z[1] ** 2 + 2.0 * helix.tension - I1s,
@@ -326,6 +336,6 @@ def periodic_chain(rod: Rod, tension: float | None = None, period: float | None 
         w = (br.q[j - 1] - q) / (br.q[j - 1] - br.q[j])
         z0 = np.append((1 - w) * br.kappa[j - 1] + w * br.kappa[j], q)
     sh = _Quarter(rod, helix, rtol=1e-12)
-    z, res, its, (s, Y) = sh.solve(z0, lambda z: (z[2] - q, np.array([0.0, 0.0, 1.0])), tol, dense=True)
+    z, res, its, (s, Y) = sh.solve(z0, _period(q), tol, dense=True)
     return PeriodicChain(rod, helix, q=z[2], s=s, Y=Y, fix="period", index=None, centre_ref=Xh, residual=res,
                          iterations=its, rtol=sh.rtol)

@@ -26,6 +26,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,6 +41,8 @@ from ..numerics.collocation import collocate_half_orbit, mesh_step
 from ..numerics.dense import HalfOrbit
 from ..numerics.shooting import (
     SCRATCH_SCANS,
+    Chart,
+    Shot,
     Subspaces,
     amplification,
     fixed_point_subspaces,
@@ -254,6 +257,7 @@ def continue_perversion(rod: Rod, helix: Helix, previous: Sequence[tuple[float, 
     t0 = time.perf_counter()
     p = helix.curvature if parameter is None else parameter
     sub = fixed_point_subspaces(rod, helix)
+    order: tuple[str, ...]
     if method == "auto":
         order = ("shooting", "collocation") if _shooting_resolves(helix, tol) else ("collocation", "shooting")
     else:
@@ -342,8 +346,8 @@ def _by_shooting(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[fl
                       time_s=time.perf_counter() - t0, tol=tol, label=shot.label)
 
 
-def _by_connection_scan(rod: Rod, helix: Helix, sub: Subspaces, chart, rtol: float,
-                        tol: float) -> tuple | None:
+def _by_connection_scan(rod: Rod, helix: Helix, sub: Subspaces, chart: Chart, rtol: float,
+                        tol: float) -> tuple[Shot, int] | None:
     """Last resort from scratch: the fine, jump-resolving scan of :func:`tendril.find_connections`
     (crossing 1, F3 = +T), whose label is then refined by :func:`solve_label`; None if it finds none
     (the window beside a jump of the crossing map can be very narrow near T* and as Gamma -> 4/3)."""
@@ -372,7 +376,7 @@ def _predict_label(previous: list[tuple[float, Perversion]], p: float) -> float:
     return _extrapolate([q for q, _ in pts], labels, p)
 
 
-def _extrapolate(ps: Sequence[float], values: Sequence, p: float):
+def _extrapolate(ps: Sequence[float], values: Sequence[Any], p: float) -> Any:
     """Lagrange extrapolation of values(ps) to p (values may be arrays)."""
     out = 0.0
     for j, (pj, vj) in enumerate(zip(ps, values, strict=True)):
