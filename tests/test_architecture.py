@@ -13,11 +13,11 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "tendril"
-BASE = {"_validate", "_io", "_version"}
+BASE = {"_validate", "_io", "_version", "_frozen"}
 BELOW_ORBITS = BASE | {"model", "helices", "geometry", "numerics", "continuation"}
 #: layer -> the layers (first component under tendril) it may import
 ALLOWED = {
-    "_validate": set(), "_io": set(), "_version": set(),
+    "_validate": set(), "_io": set(), "_version": set(), "_frozen": set(),
     "model": BASE,
     "helices": BASE | {"model"},
     "geometry": BASE | {"model"},

@@ -215,7 +215,7 @@ def test_bad_parameters():
 def test_cli(capsys):
     rc = main(["connections", "--mu", "-0.1", "--max-crossings", "1", "--json"])
     out = json.loads(capsys.readouterr().out)
-    assert rc == 0 and out["parameters"]["tension"] == pytest.approx(1.112393225657483, rel=1e-12)
+    assert rc == 0 and out["parameters"]["T"] == pytest.approx(1.112393225657483, rel=1e-12)
     plus = [c for c in out["connections"] if c["f3_sign"] == 1]
     assert len(plus) == 1 and plus[0]["reversals"] == 1 and plus[0]["self_intersection"] is None
     rc = main(["connections", "--mu", "-0.1", "--max-crossings", "1"])

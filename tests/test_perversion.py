@@ -212,7 +212,7 @@ def test_gamma_outside_perversion_regime():
 def test_cli_perversion_writes_files(tmp_path, capsys, perversion_ref):
     rc = main(["perversion", "--out", str(tmp_path), "--json", "--ds", "0.1"])
     out = json.loads(capsys.readouterr().out)
-    assert rc == 0 and out["kappa1(0)"] == pytest.approx(perversion_ref["symmetry_point"]["kappa1"], abs=1e-8)
+    assert rc == 0 and out["summary"]["kappa1_0"] == pytest.approx(perversion_ref["symmetry_point"]["kappa1"], abs=1e-8)
     doc = json.loads((tmp_path / "perversion.json").read_text())
     assert doc["tendril_version"] and doc["diagnostics"]["method"] == "shooting"
     orbit = np.loadtxt(tmp_path / "perversion_orbit.csv", delimiter=",", skiprows=1)

@@ -15,7 +15,7 @@ Layout (the paper's chapters plus what we add; ``docs/architecture.md`` has the 
 ``cli.py``         the command line, with one module per command in ``_cli/``
 =================  ==========================================================================
 
-Dependency rule (checked by ``tests/test_architecture.py``): ``_validate``, ``_io`` and
+Dependency rule (checked by ``tests/test_architecture.py``): ``_validate``, ``_io``, ``_frozen`` and
 ``_version`` import nothing of ours; ``model`` imports only those; ``helices`` the model;
 ``geometry`` only the model; ``numerics`` the model and helices, and it alone imports the compiled
 kernels; ``continuation`` only ``_validate`` (it knows nothing of rods); ``orbits`` everything

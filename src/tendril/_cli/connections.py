@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
                              resolution=args.resolution)
     if args.json:
         out = {"tendril_version": __version__,
-               "parameters": {"K": rod.K, "Lambda": rod.Lambda, "Gamma": rod.Gamma, "tension": h.tension,
+               "parameters": {"K": rod.K, "Lambda": rod.Lambda, "Gamma": rod.Gamma, "T": h.tension,
                               "mu": h.mu, "kappa": h.curvature, "kind": args.kind,
                               "max_crossings": args.max_crossings, "n_labels": args.n_labels,
                               "resolution": args.resolution},

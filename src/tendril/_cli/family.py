@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-
-import numpy as np
+from typing import Any
 
 from .._validate import ParameterError, check_real
 from ..orbits.family import PARAMETERS, perversion_family
@@ -46,16 +45,7 @@ def run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     if progress is not None:
         sys.stderr.write("\n")
-    tb = fam.table
-    rows = {"members": len(fam), "parameter": fam.parameter, "time (s)": elapsed,
-            "kappa range": [float(tb["kappa"].min()), float(tb["kappa"].max())],
-            "width range": [float(tb["width"].min()), float(tb["width"].max())],
-            "length excess range": [float(tb["length_excess"].min()), float(tb["length_excess"].max())],
-            "max kappa3": float(tb["max_kappa3"].max()),
-            "methods": {m: int(np.sum(tb["method"] == m)) for m in sorted(set(tb["method"].tolist()))},
-            "max first-integral drift": float(tb["drift"].max()),
-            "max end distance": float(tb["end_distance"].max()),
-            "max connection residual": float(tb["connection_residual"].max())}
+    rows: dict[str, Any] = {**dict(fam.summary()), "time (s)": elapsed}
     if args.out is not None:
         rows["file"] = f"{args.out} ({fam.save(args.out)})"
     emit(args, f"Perversion family (K={rod.K:g}, Lambda={rod.Lambda:g}, Gamma={rod.Gamma:g})", rows)

@@ -8,13 +8,14 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._io import write_text_atomic
 from .._validate import ParameterError, check_real
 from .._version import __version__
+from ..geometry.frame import rod_shape
 from ..orbits.perversion import METHODS, Perversion, solve_perversion
 from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice, to_jsonable
 
@@ -51,36 +52,26 @@ def run(args: argparse.Namespace) -> int:
     S_given = None if args.half_length is None else check_real("--half-length", args.half_length, lo=0.0,
                                                                hi=1e5, hi_closed=True)
     pv = solve_perversion(rod, **tension_choice(args, rod, default_mu=-0.1), method=args.method, tol=args.tol)
-    rows = summary_rows(pv)
+    rows = dict(pv.summary()) | {"self-intersection": _where(pv.self_intersection)}
+    doc = pv.to_dict() | {"self_intersection": _intersection(pv.self_intersection)}
     if args.out is not None:
         S = 0.5 * pv.width + 4 * math.pi / pv.helix.wavenumber if S_given is None else S_given
         if 2 * S / ds > MAX_POINTS:
             raise ParameterError(f"--half-length / --ds = {S:.6g} / {ds:.6g} asks for {2 * S / ds:.3g} points; "
                                  f"valid: at most {MAX_POINTS:g} (a larger --ds or a shorter --half-length)")
-        rows["files"] = write_files(pv, Path(args.out), S, ds)
+        files = write_files(pv, Path(args.out), S, ds, doc)
         if not args.no_picture:
             from ..figures import perversion_picture
 
-            rows["files"] += [str(p) for p in perversion_picture(pv, args.out)]
+            files += [str(p) for p in perversion_picture(pv, args.out)]
+        rows["files"] = doc["written"] = files
+    if args.json:  # the result's own to_dict(): the keys of tendril.orbits.vocabulary
+        json.dump(to_jsonable(doc), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
     emit(args, f"Perversion at T = {pv.tension:.12g} (K={rod.K:g}, Lambda={rod.Lambda:g}, Gamma={rod.Gamma:g})",
          rows)
     return 0
-
-
-def summary_rows(pv: Perversion) -> dict:
-    h, X0, d = pv.helix, pv.symmetry_point, pv.diagnostics
-    return {
-        "tension T": h.tension, "mu": h.mu, "asymptotic curvature kappa": h.curvature, "torsion tau": h.torsion,
-        "spectrum at X+-": h.spectrum, "kappa1(0)": float(X0[3]), "kappa2(0)": float(X0[4]),
-        "curvature(0)": math.hypot(X0[3], X0[4]), "width (1 % state distance)": pv.width,
-        "max kappa3": pv.max_twist_density, "total twist": pv.total_twist,
-        "axial length excess": pv.length_excess, "core half-length s_core": pv.s_core,
-        "method": d.method, "iterations": d.iterations, "time (s)": d.time_s,
-        "first-integral drift": d.first_integral_drift, "end distance": d.end_distance,
-        "connection residual": d.connection_residual,
-        "error estimate": d.error_estimate if math.isfinite(d.error_estimate) else "n/a (shooting)",
-        "self-intersection": _where(pv.self_intersection),
-    }
 
 
 def _where(si: SelfIntersection | None) -> str:
@@ -89,23 +80,22 @@ def _where(si: SelfIntersection | None) -> str:
     return f"at s = {si.s1:.6g} and s = {si.s2:.6g}, point {np.array2string(si.point, precision=4)}"
 
 
-def write_files(pv: Perversion, out: Path, half_length: float, ds: float) -> list[str]:
-    """Orbit CSV, JSON (parameters, version, diagnostics, summary) and, when tendril.frame is
-    available, the centerline CSV; every file written atomically.  Returns the paths."""
+def _intersection(si: SelfIntersection | None) -> dict[str, Any] | None:
+    return None if si is None else {"s1": si.s1, "s2": si.s2, "point": si.point.tolist()}
+
+
+def write_files(pv: Perversion, out: Path, half_length: float, ds: float, result: dict[str, Any]) -> list[str]:
+    """Orbit CSV, centerline CSV and JSON (version, the ``result`` document: parameters, helix,
+    summary, diagnostics); every file written atomically.  Returns the paths."""
     m = max(1, math.ceil(half_length / ds))
     s = ds * np.arange(-m, m + 1)  # symmetric, with the symmetry point s = 0 on the grid
     X = pv.evaluate(s)
     orbit = np.column_stack([s, X, np.hypot(X[:, 3], X[:, 4])])
     paths = [write_text_atomic(out / "perversion_orbit.csv", _csv(ORBIT_COLUMNS, orbit))]
-    try:
-        from ..geometry.frame import rod_shape
-    except ImportError:
-        print("tendril perversion: note: centerline not written (tendril.frame is not available)", file=sys.stderr)
-    else:
-        x = rod_shape(pv, s).x
-        paths.append(write_text_atomic(out / "perversion_centerline.csv", _csv(("s", "x", "y", "z"),
-                                                                                np.column_stack([s, x]))))
-    doc = {"tendril_version": __version__, **pv.to_dict(),
+    x = rod_shape(pv, s).x
+    paths.append(write_text_atomic(out / "perversion_centerline.csv", _csv(("s", "x", "y", "z"),
+                                                                            np.column_stack([s, x]))))
+    doc = {"tendril_version": __version__, **result,
            "files": {"orbit": "perversion_orbit.csv", "columns": list(ORBIT_COLUMNS),
                      "half_length": half_length, "ds": float(s[1] - s[0])}}
     paths.append(write_text_atomic(out / "perversion.json", json.dumps(to_jsonable(doc), indent=1)))

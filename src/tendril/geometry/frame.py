@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._frozen import immutable
 from .._validate import ParameterError, check_real
 from ..model.kirchhoff import moment, rhs
 from ..model.rod import Rod
@@ -58,6 +59,7 @@ DEFAULT_MAX_STEP = 0.05
 MAX_STEPS = 4e6
 
 
+@immutable
 @dataclass(frozen=True)
 class Shape:
     """Centerline and directors of a rod solution on an arclength grid, placed on the helix axis.

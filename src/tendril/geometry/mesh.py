@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._frozen import immutable
 from .._validate import ParameterError, check_choice, check_real
 from ..model.solution import RodSolution
 from .frame import Shape, arclength_grid, rod_shape
@@ -30,6 +31,7 @@ from .frame import Shape, arclength_grid, rod_shape
 __all__ = ["TubeMesh", "tube_mesh", "shape_of"]
 
 
+@immutable
 @dataclass(frozen=True)
 class TubeMesh:
     """A triangulated tube.

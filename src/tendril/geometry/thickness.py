@@ -33,6 +33,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from .._frozen import immutable
 from .._validate import ConvergenceError, ParameterError, check_real
 from ..model.solution import RodSolution
 from .frame import Shape, default_half_length, rod_shape
@@ -41,6 +42,7 @@ __all__ = ["Contact", "Thickness", "SelfIntersection", "double_critical_pairs", 
            "first_self_intersection"]
 
 
+@immutable
 @dataclass(frozen=True)
 class Contact:
     """A double-critical pair: the chord x(s2) - x(s1) is normal to both unit tangents t_i (to
@@ -54,6 +56,7 @@ class Contact:
     residual: float
 
 
+@immutable
 @dataclass(frozen=True)
 class Thickness:
     """Largest admissible rod diameter of a centerline and where contact happens first.
@@ -82,6 +85,7 @@ class Thickness:
     ds: float
 
 
+@immutable
 @dataclass(frozen=True)
 class SelfIntersection:
     """A point where the centerline passes through itself: x(s1) = x(s2) to ``distance``."""

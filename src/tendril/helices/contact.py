@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
+from .._frozen import immutable
 from .._validate import ParameterError, check_real
 from ..model.rod import Rod, check_rod
 from .equilibria import _newton_bracketed, tension_of_kappa
@@ -103,6 +104,7 @@ def is_admissible(kappa: ArrayLike, tau: ArrayLike, D: float) -> NDArray | bool:
     return bool(out) if out.ndim == 0 else out
 
 
+@immutable
 @dataclass(frozen=True)
 class OptimalHelix:
     """The optimal (closely packed) helix for diameter D: the corner of the allowed region."""
@@ -146,6 +148,7 @@ def critical_diameter(rod: Rod) -> float:
     return (4.0 + rod.Gamma * to * to) / (2.0 * rod.K)
 
 
+@immutable
 @dataclass(frozen=True)
 class ContactLimit:
     """Limit of the asymptotic helices of a perversion for a rod of diameter D (Figs. 13-14).

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .._frozen import immutable
 from .._validate import ParameterError, check_real
 from ..model.rod import Rod, check_rod
 
@@ -169,6 +170,7 @@ def _discriminant_factor(rod: Rod, k: float) -> float:
     return P / (G * G * L * L)
 
 
+@immutable
 @dataclass(frozen=True)
 class Helix:
     """An asymptotic helix of a perversion at tension T (section 3.2).

@@ -30,6 +30,7 @@ from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from .._frozen import immutable
 from .._validate import ConvergenceError, ParameterError, check_choice, check_real
 from ..helices.equilibria import Helix, asymptotic_helix
 from ..model.kirchhoff import first_integrals, rhs
@@ -74,6 +75,7 @@ def _peval(poly: dict, *v: float | NDArray) -> NDArray:
     return out
 
 
+@immutable
 @dataclass(frozen=True)
 class NormalFormCoefficients:
     """The normal-form numbers of a rod (sections 4 and 6), from the generated SymPy results.
@@ -150,6 +152,7 @@ def _section4(order: int, K: float, L: float, G: float) -> tuple[dict, NDArray]:
     return polys, S
 
 
+@immutable
 @dataclass(frozen=True)
 class NormalFormDiagnostics:
     """How well an approximate perversion solves the exact problem.
@@ -390,6 +393,7 @@ def approximate_perversion(rod: Rod, tension: float | None = None, *, mu: float 
 # ------------------------------------------------------------------------ convergence study
 
 
+@immutable
 @dataclass(frozen=True)
 class ConvergenceStudy:
     """Errors of the normal-form approximation as mu -> 0, with fitted log-log slopes.

@@ -29,6 +29,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
+from .._frozen import immutable
 from .._validate import ConvergenceError, ParameterError, check_choice, check_real
 from ..helices.equilibria import asymptotic_helix
 from ..model.kirchhoff import rhs as kirchhoff_rhs
@@ -112,6 +113,7 @@ def _m_at_fixed_point(xf: float, psi_tilde: float) -> tuple[float, float]:
     return float(m[0]), float(m[1])
 
 
+@immutable
 @dataclass(frozen=True)
 class LevelSet:
     """The dynamics on S_C for one psi~ < 0 (the five cases of section 6.3, plus the borders).
@@ -194,6 +196,7 @@ def heteroclinic_level(psi_tilde: float, branch: str = "small") -> tuple[float, 
 # ------------------------------------------------------------------------------------ orbits
 
 
+@immutable
 @dataclass(frozen=True)
 class Zeta3Orbit:
     """One orbit of (135)-(137) on S_C with its time parameterisation.
@@ -364,6 +367,7 @@ def heteroclinic_orbit(psi_tilde: float, branch: str = "small", *, delta: float 
     return Zeta3Orbit("heteroclinic", p, Ct, m, tt, full, (-x1, x1), None, drift)
 
 
+@immutable
 @dataclass(frozen=True)
 class PhasePortrait:
     """Data for a phase portrait on S_C (Fig. 18): the level set, its surface and its orbits.
@@ -431,6 +435,7 @@ def _bounded_intervals(p: float, m: tuple[float, float], xmax: float) -> list[tu
             if b - a > 1e-6 and _Q(np.array(0.5 * (a + b)), p, m) > 0]
 
 
+@immutable
 @dataclass(frozen=True)
 class Trajectory:
     """A numerical solution of (135)-(137): ``t``, ``xyz`` and the drifts of m1, m2 and I."""

@@ -13,6 +13,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
+from .._frozen import immutable
 from .._validate import ConvergenceError
 from ..helices.equilibria import Helix
 from ..model.rod import Rod
@@ -30,6 +31,7 @@ START_DISTANCE = 1e-9
 # linear algebra at the fixed point
 
 
+@immutable
 @dataclass(frozen=True)
 class Subspaces:
     """Invariant subspaces of J = g'(X*) at a fixed point X* (double zero eigenvalue, ERRATA 9).
@@ -94,6 +96,7 @@ def level_set_gradient(rod: Rod, Xs: NDArray, Y: NDArray) -> NDArray:
 # labels of the orbits on the unstable manifold
 
 
+@immutable
 @dataclass(frozen=True)
 class Chart:
     """Labels for the orbits on the 2-D unstable manifold W^u(X+), independent of the start distance.

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .._frozen import immutable
 from .._validate import ConvergenceError
 from ..model.rod import Rod
 from . import kernels as kn
@@ -53,6 +54,7 @@ __all__ = ["START_DISTANCE", "Subspaces", "fixed_point_subspaces", "level_set_de
 # integration
 
 
+@immutable
 @dataclass(frozen=True)
 class Trajectory:
     """Result of :func:`integrate`: kernel ``status``, nodes ``s`` (n,) and ``Y`` (n, 6) of the
@@ -102,6 +104,7 @@ def integrate(rod: Rod, Xs: NDArray, W0: NDArray, *, s_max: float, rtol: float, 
 # the shooting residual and its solution
 
 
+@immutable
 @dataclass(frozen=True)
 class Shot:
     """One shot from the orbit ``label``: residual ``G`` = F2 at the crossing of F1 = 0, dG/dlabel

@@ -66,10 +66,12 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._frozen import immutable
 from .._validate import ConvergenceError, ParameterError, check_choice, check_real
 from ..helices.equilibria import Helix, asymptotic_helix
 from ..model.kirchhoff import R1, R2, jacobian, rhs
@@ -87,6 +89,7 @@ from ..numerics.shooting import (
     make_chart,
 )
 from .base import RodOrbit
+from .vocabulary import json_safe
 
 __all__ = ["KINDS", "Connection", "ConnectionDiagnostics", "Candidate", "ConnectionScan", "find_connections",
            "scan_connections"]
@@ -129,6 +132,7 @@ def _sample_grid(s: NDArray, step: float) -> NDArray:
 # results
 
 
+@immutable
 @dataclass(frozen=True)
 class ConnectionDiagnostics:
     """How good a connection is.
@@ -248,20 +252,23 @@ class Connection(RodOrbit):
         half = w @ self._dense(pts)[:, 5] + self._half.tail_integral()[5]
         self.twist_excess = float(half + (-half if self.kind == "heteroclinic" else half))
 
-    def to_dict(self, *, contact: bool = False) -> dict:
-        """Summary as JSON-ready values (with ``contact``, also the self-intersection)."""
+    def to_dict(self, *, contact: bool = False) -> dict[str, Any]:
+        """Summary as JSON values in the keys of :mod:`tendril.orbits.vocabulary` (with ``contact``,
+        also the self-intersection)."""
+        diag = asdict(self.diagnostics)
+        diag["drift"] = diag.pop("first_integral_drift")
         d = {
             "kind": self.kind, "symmetry": self.symmetry, "crossing": self.crossing, "label": self.label,
-            "tension": self.tension, "kappa": self.helix.curvature, "mu": self.helix.mu,
+            "T": self.tension, "kappa": self.helix.curvature, "mu": self.helix.mu,
             "f3_sign": self.f3_sign, "reversals": self.reversals, "torsion_reversals": self.torsion_reversals,
             "loops": self.loops, "max_curvature": self.max_curvature, "twist_excess": self.twist_excess,
-            "centre": self.centre.tolist(), "s_core": self.s_core, "diagnostics": asdict(self.diagnostics),
+            "centre": self.centre.tolist(), "s_core": self.s_core, "diagnostics": diag,
         }
         if contact:
             si = self.self_intersection
             d["self_intersection"] = None if si is None else {"s1": si.s1, "s2": si.s2,
                                                               "point": si.point.tolist()}
-        return d
+        return json_safe(d)
 
     def __repr__(self) -> str:
         return (f"Connection({self.kind}, crossing={self.crossing}, label={self.label:.10g}, "
@@ -290,6 +297,7 @@ def _frenet_torsion(X: NDArray, rod: Rod) -> NDArray:
 # the search
 
 
+@immutable
 @dataclass(frozen=True)
 class Candidate:
     """A sign change of the residual F2 between the angles ``u`` at the same ``crossing`` index in

@@ -28,6 +28,7 @@ from ..continuation import Failure, follow
 from ..helices.equilibria import Helix, asymptotic_helix, tension_of_kappa
 from ..model.rod import Rod, check_rod
 from .perversion import METHODS, Perversion, continue_perversion
+from .vocabulary import TABLE_COLUMNS, json_safe
 
 __all__ = ["Family", "perversion_family", "continue_family", "PARAMETERS", "TABLE_COLUMNS"]
 
@@ -37,10 +38,7 @@ PARAMETERS = ("tension", "Gamma", "Lambda")
 #: six for the shooting labels: along the default family that leaves most first shots within 1e-8).
 _CHAIN = 6
 
-#: Columns of :attr:`Family.table`, in order.
-TABLE_COLUMNS = ("T", "mu", "kappa", "tau", "kappa1_0", "kappa2_0", "curvature_0", "width", "total_twist",
-                 "length_excess", "max_kappa3", "s_core", "drift", "end_distance", "connection_residual",
-                 "error_estimate", "iterations", "time_s", "method")
+
 
 
 class Family:
@@ -87,11 +85,29 @@ class Family:
     def members(self) -> list[Perversion]:
         return [self[i] for i in range(len(self))]
 
-    def to_dict(self) -> dict:
-        """JSON-ready: parameter, tendril version and the table as lists."""
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: parameter, tendril version, the table as lists (null for a failed member), and
+        each member's status and reason."""
         return {"parameter": self.parameter, "tendril_version": __version__,
-                "table": {k: _json_column(v) for k, v in self.table.items()},
-                "status": [s.name for s in self.status], "reasons": list(self.reasons)}
+                "table": json_safe(self.table), "status": [s.name for s in self.status],
+                "reasons": list(self.reasons)}
+
+    def summary(self) -> list[tuple[str, Any]]:
+        """The rows the CLI prints: ranges of the table's quantities and the worst diagnostics."""
+        tb, ok = self.table, np.array([s.ok for s in self.status])
+
+        def span(k: str) -> list[float]:
+            return [float(tb[k][ok].min()), float(tb[k][ok].max())] if ok.any() else []
+
+        def worst(k: str) -> float:
+            return float(tb[k][ok].max()) if ok.any() else math.nan
+
+        return [("members", len(self)), ("parameter", self.parameter), ("failed", int(np.count_nonzero(~ok))),
+                ("kappa range", span("kappa")), ("width range", span("width")),
+                ("length excess range", span("length_excess")), ("max kappa3", worst("max_kappa3")),
+                ("methods", {m: int(np.sum(tb["method"] == m)) for m in sorted(set(tb["method"].tolist()))}),
+                ("max first-integral drift", worst("drift")), ("max end distance", worst("end_distance")),
+                ("max connection residual", worst("connection_residual"))]
 
     def to_csv_text(self) -> str:
         buf = io.StringIO()
@@ -231,23 +247,13 @@ def continue_family(values: NDArray, member_of: Callable[[float], tuple[Rod, Hel
     return follow(v_in, solve, start=start, chain=_CHAIN, max_halvings=6, throw=throw, progress=progress)
 
 
-def _json_column(col: NDArray) -> list:
-    """A table column as JSON values: null for a failed member (NaN), no NaN/Infinity tokens."""
-    if col.dtype.kind != "f":
-        return col.tolist()
-    return [float(x) if math.isfinite(x) else None for x in col]
-
-
 def _table(members: Sequence[Perversion | Failure]) -> dict[str, NDArray]:
     rows = []
     for pv in members:
         if isinstance(pv, Failure):
             rows.append((*[math.nan] * (len(TABLE_COLUMNS) - 1), "failed"))
             continue
-        h, X0, d = pv.helix, pv.symmetry_point, pv.diagnostics
-        rows.append((h.tension, h.mu, h.curvature, h.torsion, X0[3], X0[4], math.hypot(X0[3], X0[4]), pv.width,
-                     pv.total_twist, pv.length_excess, pv.max_twist_density, pv.s_core, d.first_integral_drift,
-                     d.end_distance, d.connection_residual, d.error_estimate, d.iterations, d.time_s, d.method))
+        rows.append(tuple(pv.record().values()))
     cols: list[tuple[Any, ...]] = list(zip(*rows, strict=True)) if rows else [() for _ in TABLE_COLUMNS]
     table = {c: np.array(col, dtype=float) for c, col in zip(TABLE_COLUMNS[:-1], cols[:-1], strict=True)}
     table["method"] = np.array(cols[-1], dtype=str)

@@ -35,10 +35,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._frozen import immutable
 from .._validate import ConvergenceError, check_choice, check_real
 from ..helices.equilibria import Helix, asymptotic_helix
 from ..model.kirchhoff import R1R2, R2, first_integrals
@@ -48,6 +50,7 @@ from ..numerics.dense import Dense
 from ..numerics.shooting import Trajectory, integrate
 from .base import RodOrbit
 from .connections import DENSE_STEP
+from .vocabulary import json_safe
 
 __all__ = ["FIXES", "PeriodicChain", "ChainDiagnostics", "ChainBranch", "periodic_chain", "periodic_chains",
            "chain_branch"]
@@ -61,6 +64,7 @@ _Condition = Callable[[NDArray], tuple[float, NDArray]]
 BRANCH_FLOOR = 1e-9
 
 
+@immutable
 @dataclass(frozen=True)
 class ChainDiagnostics:
     """``residual``: max(|F2|, |kappa2|) at s = P/4 (the Fix(R2) conditions); ``first_integral_drift``:
@@ -125,11 +129,14 @@ class PeriodicChain(RodOrbit):
         X[half] = R1R2(X[half])
         return X[0] if s.ndim == 0 else X.reshape(s.shape + (6,))
 
-    def to_dict(self) -> dict:
-        return {"tension": self.tension, "period": self.period, "quarter_period": self.quarter_period,
-                "fix": self.fix, "index": self.index, "centre": self.centre.tolist(),
-                "midpoint": self.midpoint.tolist(), "invariants": self.invariants.tolist(),
-                "perversion_distance": self.perversion_distance, "diagnostics": asdict(self.diagnostics)}
+    def to_dict(self) -> dict[str, Any]:
+        """Fields as JSON values in the keys of :mod:`tendril.orbits.vocabulary`."""
+        diag = asdict(self.diagnostics)
+        diag["drift"] = diag.pop("first_integral_drift")
+        return json_safe({"T": self.tension, "period": self.period, "quarter_period": self.quarter_period,
+                          "fix": self.fix, "index": self.index, "centre": self.centre,
+                          "midpoint": self.midpoint, "invariants": self.invariants,
+                          "perversion_distance": self.perversion_distance, "diagnostics": diag})
 
     def __repr__(self) -> str:
         return (f"PeriodicChain(T={self.tension:.10g}, P={self.period:.10g}, fix={self.fix!r}, index={self.index}, "
@@ -195,6 +202,7 @@ class _Quarter:
                                f"{z[1]:.10g}), q = {z[2]:.10g} with residual {prev:.3g} (tol {tol:.3g})")
 
 
+@immutable
 @dataclass(frozen=True)
 class ChainBranch:
     """The branch of chains at one tension, continued in the quarter period from the perversion

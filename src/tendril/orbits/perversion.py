@@ -25,12 +25,13 @@ import functools
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._frozen import immutable
 from .._validate import ConvergenceError, check_choice, check_real
 from ..helices.equilibria import Helix, T_star, asymptotic_helix, kappa_of_tension
 from ..model.kirchhoff import R1
@@ -52,6 +53,7 @@ from ..numerics.shooting import (
     solve_label,
 )
 from .base import RodOrbit
+from .vocabulary import TABLE_COLUMNS, json_safe, labelled
 
 __all__ = ["Perversion", "PerversionDiagnostics", "solve_perversion", "continue_perversion", "METHODS",
            "WIDTH_FRACTION"]
@@ -62,6 +64,7 @@ METHODS = ("auto", "shooting", "collocation")
 WIDTH_FRACTION = 0.01
 
 
+@immutable
 @dataclass(frozen=True)
 class PerversionDiagnostics:
     """How the orbit was computed and how good it is.
@@ -203,21 +206,41 @@ class Perversion(RodOrbit):
 
     # -- output ----------------------------------------------------------------------------
 
-    def to_dict(self) -> dict:
-        """Parameters, asymptotic helix, summary and diagnostics as plain JSON-ready values."""
-        h, X0 = self.helix, self.symmetry_point
+    def sections(self) -> dict[str, dict[str, Any]]:
+        """Parameters, asymptotic helix, summary and diagnostics in the keys of
+        :mod:`tendril.orbits.vocabulary` (every key that is a family-table column has its name)."""
+        h, X0, d = self.helix, self.symmetry_point, self.diagnostics
         return {
-            "parameters": {"K": self.rod.K, "Lambda": self.rod.Lambda, "Gamma": self.rod.Gamma,
-                           "tension": h.tension, "mu": h.mu},
-            "helix": {"curvature": h.curvature, "torsion": h.torsion, "gamma": h.gamma, "radius": h.radius,
+            "parameters": {"K": self.rod.K, "Lambda": self.rod.Lambda, "Gamma": self.rod.Gamma, "T": h.tension,
+                           "mu": h.mu},
+            "helix": {"kappa": h.curvature, "tau": h.torsion, "gamma": h.gamma, "radius": h.radius,
                       "pitch": h.pitch, "spectrum": h.spectrum, "rates": list(h.rates)},
             "summary": {"symmetry_point": X0.tolist(), "kappa1_0": float(X0[3]), "kappa2_0": float(X0[4]),
                         "curvature_0": float(math.hypot(X0[3], X0[4])), "width": self.width,
                         "total_twist": self.total_twist, "length_excess": self.length_excess,
-                        "s_core": self.s_core},
-            "diagnostics": {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                            for k, v in asdict(self.diagnostics).items()},
+                        "max_kappa3": self.max_twist_density, "s_core": self.s_core},
+            "diagnostics": {"method": d.method, "iterations": d.iterations, "time_s": d.time_s, "tol": d.tol,
+                            "drift": d.first_integral_drift, "end_distance": d.end_distance,
+                            "connection_residual": d.connection_residual, "error_estimate": d.error_estimate},
         }
+
+    def record(self) -> dict[str, Any]:
+        """The flat row of this perversion in the family table (:data:`TABLE_COLUMNS`)."""
+        flat = {k: v for sec in self.sections().values() for k, v in sec.items()}
+        return {k: flat[k] for k in TABLE_COLUMNS}
+
+    def to_dict(self) -> dict[str, Any]:
+        """:meth:`sections` as JSON values: a NaN is null, with its reason under "null_reasons"."""
+        doc = json_safe(self.sections())
+        if not math.isfinite(self.diagnostics.error_estimate):
+            doc["null_reasons"] = {"error_estimate": "not computed by shooting (its integration error shows in "
+                                                     "the first-integral drift)"}
+        return doc
+
+    def summary(self) -> list[tuple[str, Any]]:
+        """The rows the CLI prints: (label, value) for every key of :meth:`sections` but X(0)."""
+        rows = labelled(self.sections(), skip=("symmetry_point",))
+        return [(k, "n/a (shooting)" if k == "error estimate" and not math.isfinite(v) else v) for k, v in rows]
 
     def __repr__(self) -> str:
         d = self.diagnostics

@@ -1,0 +1,58 @@
+"""Truly immutable result dataclasses: :func:`immutable` makes every NumPy array a frozen dataclass
+holds read-only (a copy, when the caller's array was writeable) and gives it an ``==`` that compares
+arrays as values (frozen dataclasses compare fields with ``==``, which raises on arrays).
+Hand-written: dataclasses know nothing of arrays and NumPy has no frozen-array type."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import Any, TypeVar
+
+import numpy as np
+
+__all__ = ["immutable", "read_only"]
+
+C = TypeVar("C", bound=type)
+
+
+def read_only(a: Any) -> np.ndarray:
+    """``a`` as a read-only array (itself if it already is, else a copy)."""
+    arr = np.asarray(a)
+    if arr.flags.writeable or arr is not a:
+        arr = np.array(arr)
+        arr.setflags(write=False)
+    return arr
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=a.dtype.kind in "fc"))
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return bool(a == b)
+
+
+def immutable(cls: C) -> C:
+    """Class decorator for a frozen dataclass (put it above ``@dataclass(frozen=True)``)."""
+    fields = dataclasses.fields(cls)
+    init = cls.__init__
+
+    @functools.wraps(init)
+    def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
+        init(self, *args, **kwargs)
+        for f in fields:
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                object.__setattr__(self, f.name, read_only(v))
+
+    def __eq__(self: Any, other: Any) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields if f.compare)
+
+    cls.__init__ = __init__  # type: ignore[misc]
+    cls.__eq__ = __eq__  # type: ignore[method-assign,assignment]
+    cls.__hash__ = None  # type: ignore[assignment]  (holds arrays: not hashable, like a list)
+    return cls
