@@ -37,7 +37,7 @@ def _same(a: Any, b: Any) -> bool:
 def immutable(cls: C) -> C:
     """Class decorator for a frozen dataclass (put it above ``@dataclass(frozen=True)``)."""
     fields = dataclasses.fields(cls)
-    init = cls.__init__
+    init: Any = vars(cls)["__init__"]
 
     @functools.wraps(init)
     def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
@@ -52,7 +52,7 @@ def immutable(cls: C) -> C:
             return NotImplemented
         return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields if f.compare)
 
-    cls.__init__ = __init__  # type: ignore[misc]
-    cls.__eq__ = __eq__  # type: ignore[method-assign,assignment]
-    cls.__hash__ = None  # type: ignore[assignment]  (holds arrays: not hashable, like a list)
+    setattr(cls, "__init__", __init__)  # noqa: B010  (mypy rejects assigning to a method)
+    setattr(cls, "__eq__", __eq__)  # noqa: B010
+    setattr(cls, "__hash__", None)  # noqa: B010  (holds arrays: not hashable, like a list)
     return cls

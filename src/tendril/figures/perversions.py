@@ -45,6 +45,8 @@ class _StraightOrbit(RodSolution):
     of Fig. 1.  It has no coils and no asymptotic helix; the windows around it are sized in turns
     of the stress-free ring, 2 pi/K."""
 
+    tension: float  # a plain attribute (set in __init__) providing RodSolution's abstract ``tension``
+
     def __init__(self, rod: Rod, tension: float) -> None:
         self.rod = rod
         self.tension = tension

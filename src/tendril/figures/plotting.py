@@ -29,6 +29,9 @@ from ..helices.equilibria import ellipse_points
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from matplotlib.typing import RcKeyType
+    from mpl_toolkits.mplot3d.axes3d import Axes3D
 
     from ..geometry.frame import Shape
     from ..geometry.mesh import TubeMesh
@@ -49,7 +52,7 @@ LEFT_COLOR = "#2166ac"  # left-handed (torsion < 0)
 NEUTRAL_COLOR = "#8c8c8c"  # no handedness (zero torsion: a straight rod)
 
 #: matplotlib settings of the paper figures (used by :func:`paper_style`).
-PAPER_RC: dict[str, Any] = {
+PAPER_RC: dict[RcKeyType, Any] = {
     "font.size": 9, "axes.labelsize": 9, "axes.titlesize": 9, "legend.fontsize": 7.5,
     "xtick.labelsize": 8, "ytick.labelsize": 8, "lines.linewidth": 1.3, "axes.linewidth": 0.8,
     "legend.frameon": True, "legend.edgecolor": "none", "legend.framealpha": 0.85, "legend.fancybox": False,
@@ -76,14 +79,31 @@ def _axes(ax: Axes | None, projection: str | None = None) -> Axes:
     return plt.figure().add_subplot(projection=projection)
 
 
+def _axes3d(ax: Axes3D | None) -> Axes3D:
+    """``ax``, or a new 3-D axes (matplotlib's stubs type ``add_subplot`` as returning a plain Axes)."""
+    if ax is not None:
+        return ax
+    return _axes(None, "3d")
+
+
+def _root_figure(ax: Axes3D) -> Figure:
+    """The Figure holding ``ax``; the 3-D helpers draw, resize and place text on it."""
+    from matplotlib.figure import Figure
+
+    fig = ax.figure
+    if not isinstance(fig, Figure):
+        raise ParameterError("the 3-D axes must be on a top-level Figure, not on a SubFigure")
+    return fig
+
+
 # --- helices and the ellipse (50) ---------------------------------------------------------------
 
 def plot_ellipse(rod: Rod, ax: Axes | None = None, *, upper_only: bool = False, **kw: Any) -> Axes:
     """The ellipse (50) of asymptotic helices in the kappa-tau plane (Fig. 8)."""
     ax = _axes(ax)
     k, t = ellipse_points(rod, upper_only=upper_only)
-    kw = {"color": "0.35", "lw": 1.0, "ls": "--", "label": "ellipse (50)"} | kw
-    ax.plot(k, t, **kw)
+    style: dict[str, Any] = {"color": "0.35", "lw": 1.0, "ls": "--", "label": "ellipse (50)"}
+    ax.plot(k, t, **(style | kw))
     return ax
 
 
@@ -125,8 +145,8 @@ def plot_allowed_region(D: float, ax: Axes | None = None, *, tau_max: float, **k
     """Fig. 12b: the allowed helices of a rod of diameter D shaded in the kappa-tau plane."""
     ax = _axes(ax)
     k, t = allowed_region_polygon(D, tau_max)
-    kw = {"facecolor": "#d9e6f2", "edgecolor": "k", "lw": 1.0, "label": "allowed helices"} | kw
-    ax.fill(k, t, **kw)
+    style: dict[str, Any] = {"facecolor": "#d9e6f2", "edgecolor": "k", "lw": 1.0, "label": "allowed helices"}
+    ax.fill(k, t, **(style | kw))
     return ax
 
 
@@ -158,6 +178,11 @@ def plot_orbit_projection(orbit: RodSolution, s: ArrayLike, ax: Axes | None = No
 
 
 # --- the 3-D tube renderer ------------------------------------------------------------------------
+
+# the drawn points of plot_rods, kept on the axes for finish_rod_axes (an attribute tendril adds to
+# matplotlib's Axes, hence getattr/setattr)
+_POINTS_ATTR = "_tendril_points"
+
 
 def _view_vectors(elev: float, azim: float) -> tuple[NDArray, NDArray, NDArray]:
     """Unit vectors towards the viewer, screen-right and screen-up of mplot3d's camera."""
@@ -197,10 +222,10 @@ def _shade(base: NDArray, normal: NDArray, view: NDArray, light: NDArray) -> NDA
     return np.clip(rgb, 0.0, 1.0)
 
 
-def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes | None = None, *,
+def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes3D | None = None, *,
               offsets: Sequence[ArrayLike] | None = None, horizontal: bool = True, sides: int = 14,
               colors: tuple[str, str] = (RIGHT_COLOR, LEFT_COLOR), elev: float = 0.0,
-              azim: float = -62.0) -> Axes:
+              azim: float = -62.0) -> Axes3D:
     """Draw rods (:class:`tendril.frame.Shape`, e.g. ``rod_shape(perversion, s)``) as shaded tubes
     of the given diameter, one ring per arclength point of the shape.
 
@@ -219,7 +244,7 @@ def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes | None = None, *,
     from ..geometry.mesh import tube_mesh
 
     check_real("diameter", diameter, lo=0.0)
-    ax = _axes(ax, "3d")
+    ax = _axes3d(ax)
     ax.view_init(elev=elev, azim=azim)
     view, right, up = _view_vectors(elev, azim)
     light = 0.75 * view + 0.45 * up - 0.35 * right
@@ -229,7 +254,9 @@ def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes | None = None, *,
     if len(offsets) != len(rods):
         raise ParameterError(f"offsets has {len(offsets)} entries for {len(rods)} rods")
     perm = [2, 0, 1] if horizontal else [0, 1, 2]
-    verts, cols, pts = [], [], []
+    verts: list[NDArray] = []
+    cols: list[NDArray] = []
+    pts: list[NDArray] = []
     for shape, off in zip(rods, offsets, strict=True):
         quads, normal, hand = mesh_polygons(tube_mesh(shape, diameter, sides=sides, caps=True))
         quads, normal = quads[..., perm] + off, normal[:, perm]
@@ -241,14 +268,14 @@ def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes | None = None, *,
     coll = Poly3DCollection(np.concatenate(verts), facecolors=np.concatenate(cols), edgecolors="none",
                             linewidths=0.0, antialiased=False)
     ax.add_collection3d(coll)
-    pts = np.concatenate(pts)
-    old = getattr(ax, "_tendril_points", None)
-    ax._tendril_points = pts if old is None else np.concatenate([old, pts])  # used by finish_rod_axes
+    drawn = np.concatenate(pts)
+    old = getattr(ax, _POINTS_ATTR, None)
+    setattr(ax, _POINTS_ATTR, drawn if old is None else np.concatenate([old, drawn]))
     return ax
 
 
-def finish_rod_axes(ax: Axes, *, rect: Sequence[float] | None = None, scale_bar: float | None = None,
-                    scale_label: str | None = None, pad: float = 6.0, figure_height: bool = False) -> Axes:
+def finish_rod_axes(ax: Axes3D, *, rect: Sequence[float] | None = None, scale_bar: float | None = None,
+                    scale_label: str | None = None, pad: float = 6.0, figure_height: bool = False) -> Axes3D:
     """Make a 3-D axes of :func:`plot_rods` fit for print: equal aspect (box aspect = data
     extents), an orthographic camera, no panes or ticks, transparent background, an optional scale
     bar of length ``scale_bar`` (drawn units) under the rods, and the drawing zoomed to fill
@@ -261,7 +288,7 @@ def finish_rod_axes(ax: Axes, *, rect: Sequence[float] | None = None, scale_bar:
     """
     from mpl_toolkits.mplot3d import proj3d
 
-    pts = ax._tendril_points
+    pts = getattr(ax, _POINTS_ATTR)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     span = hi - lo
     if scale_bar:
@@ -281,7 +308,7 @@ def finish_rod_axes(ax: Axes, *, rect: Sequence[float] | None = None, scale_bar:
     ax.set_proj_type("ortho")
     ax.set_axis_off()
     ax.set_facecolor("none")
-    fig = ax.figure
+    fig = _root_figure(ax)
     rect = list(ax.get_position(original=True).bounds) if rect is None else list(rect)
     text_h = 0.0
     if scale_bar:
@@ -298,7 +325,7 @@ def finish_rod_axes(ax: Axes, *, rect: Sequence[float] | None = None, scale_bar:
         W, H = fig.get_size_inches()
         side = max(rect[2] * W, rect[3] * H)
         cx, cy = rect[0] + 0.5 * rect[2], rect[1] + 0.5 * rect[3]
-        ax.set_position([cx - 0.5 * side / W, cy - 0.5 * side / H, side / W, side / H])
+        ax.set_position((cx - 0.5 * side / W, cy - 0.5 * side / H, side / W, side / H))
         ax.set_box_aspect(tuple(span), zoom=zoom)
 
     zoom = 1.0
@@ -330,14 +357,14 @@ def finish_rod_axes(ax: Axes, *, rect: Sequence[float] | None = None, scale_bar:
     return ax
 
 
-def label_3d(ax: Axes, points: ArrayLike, texts: Sequence[str], *, dx: float = 0.0, dy: float = 0.0,
+def label_3d(ax: Axes3D, points: ArrayLike, texts: Sequence[str], *, dx: float = 0.0, dy: float = 0.0,
              **kw: Any) -> list[Any]:
     """Put 2-D text at the screen positions of the drawn 3-D ``points`` (k, 3), shifted by
     (``dx``, ``dy``) points; call after :func:`finish_rod_axes` (the zoom must be final)."""
     from mpl_toolkits.mplot3d import proj3d
 
     p = np.atleast_2d(np.asarray(points, dtype=float))
-    fig = ax.figure
+    fig = _root_figure(ax)
     fig.draw_without_rendering()
     xs, ys, _ = proj3d.proj_transform(p[:, 0], p[:, 1], p[:, 2], ax.get_proj())
     disp = ax.transData.transform(np.column_stack([xs, ys])) + np.array([dx, dy]) * fig.dpi / 72.0

@@ -251,9 +251,9 @@ def figure_13(*, quick: bool = False) -> tuple[Any, FigureData]:
     ax.plot(ek, et, color="k", lw=1.4)
     ax.text(0.22, 0.52, "ellipse (50)", fontsize=7, ha="right")
     styles = ["-", "--", "-", ":"]
-    for D, ls in zip(FIG13_DIAMETERS, styles, strict=True):
-        is0 = D is None
-        D = D0 if is0 else D
+    for D_given, ls in zip(FIG13_DIAMETERS, styles, strict=True):
+        is0 = D_given is None
+        D = D0 if D_given is None else D_given
         k, t = _boundary(D, tau_top, n)
         name = f"D = D0 = {D0:.6f}" if is0 else f"D = {D:g}"
         data.add(f"boundary {name}", D=D, kappa=k, tau=t)
