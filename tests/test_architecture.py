@@ -26,6 +26,7 @@ ALLOWED = {
     "orbits": BELOW_ORBITS,
     "normal_forms": BELOW_ORBITS | {"orbits"},
     "finite": BELOW_ORBITS | {"orbits"},
+    "sweep": BELOW_ORBITS | {"orbits", "finite"},
     "explore": BELOW_ORBITS | {"orbits", "normal_forms", "finite", "figures"},
     "figures": BELOW_ORBITS | {"orbits", "normal_forms", "finite"},
     "cli": BELOW_ORBITS | {"orbits", "normal_forms", "finite", "figures", "_cli", "explore"},

@@ -62,3 +62,27 @@ def test_results_are_immutable_and_compare_by_value(pv):
             a[0] = 0.0
     assert math.isfinite(pv.width) and "Perversion(T=" in repr(pv)
     np.testing.assert_allclose(pv.evaluate(0.0), pv.symmetry_point, rtol=0, atol=1e-13)
+
+
+def test_solve_perversion_throw_false_returns_the_failure():
+    from tendril import ConvergenceError, Status
+    from tendril.continuation import Failure
+
+    with pytest.raises(ConvergenceError) as err:  # shooting cannot resolve the label far above T*
+        solve_perversion(ROD, kappa=0.03, method="shooting")
+    got = solve_perversion(ROD, kappa=0.03, method="shooting", throw=False)
+    assert isinstance(got, Failure) and got.status is err.value.status is Status.TOLERANCE_NOT_MET
+    assert "collocation" in got.reason and got.value == pytest.approx(asymptotic_helix(ROD, kappa=0.03).tension)
+
+
+def test_connection_and_chain_summaries_use_the_vocabulary():
+    from tendril.connections import find_connections
+    from tendril.periodic import periodic_chain
+
+    c = find_connections(ROD, mu=-0.1, max_crossings=1)[0]
+    rows = dict(c.summary())
+    assert rows["tension T"] == pytest.approx(c.tension) and "first-integral drift" in rows
+    ch = periodic_chain(ROD, mu=-0.1, period=30.0)
+    assert dict(ch.summary())["tension T"] == pytest.approx(ch.tension)
+    json.dumps(c.to_dict(contact=True), allow_nan=False)
+    json.dumps(ch.to_dict(), allow_nan=False)

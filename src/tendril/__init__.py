@@ -11,7 +11,8 @@ Layout (the paper's chapters plus what we add; ``docs/architecture.md`` has the 
 ``geometry/``      frames and centerlines, thickness and contact along a rod, meshes, export
 ``orbits/``        section 7, results: perversion, family, connections, periodic chains
 ``figures/``       the paper's figures by section; ``plotting`` (Axes in, Axes out)
-``finite/``        clamped finite rods (planned); ``explore/``: the browser explorer (planned)
+``finite/``        clamped finite rods (planned); ``explore/``: the browser explorer (planned);
+                   ``sweep``: parameter sweeps, Dask -> xarray/Zarr (planned, beside ``orbits``)
 ``cli.py``         the command line, with one module per command in ``_cli/``
 =================  ==========================================================================
 

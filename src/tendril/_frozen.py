@@ -1,5 +1,5 @@
 """Truly immutable result dataclasses: :func:`immutable` makes every NumPy array a frozen dataclass
-holds read-only (a copy, when the caller's array was writeable) and gives it an ``==`` that compares
+holds read-only (:func:`read_only`: in place, or a copy of a view) and gives it an ``==`` that compares
 arrays as values (frozen dataclasses compare fields with ``==``, which raises on arrays).
 Hand-written: dataclasses know nothing of arrays and NumPy has no frozen-array type."""
 
@@ -17,11 +17,15 @@ C = TypeVar("C", bound=type)
 
 
 def read_only(a: Any) -> np.ndarray:
-    """``a`` as a read-only array (itself if it already is, else a copy)."""
+    """``a`` as a read-only array: frozen in place when it owns its data (the result takes the array:
+    pass a copy to keep writing to yours), else a read-only copy (a view of a writeable array)."""
     arr = np.asarray(a)
-    if arr.flags.writeable or arr is not a:
-        arr = np.array(arr)
-        arr.setflags(write=False)
+    if arr.flags.writeable:
+        if arr.flags.owndata and arr.base is None:
+            arr.setflags(write=False)
+        else:
+            arr = np.array(arr)
+            arr.setflags(write=False)
     return arr
 
 
@@ -37,15 +41,17 @@ def _same(a: Any, b: Any) -> bool:
 def immutable(cls: C) -> C:
     """Class decorator for a frozen dataclass (put it above ``@dataclass(frozen=True)``)."""
     fields = dataclasses.fields(cls)
+    names = tuple(f.name for f in fields)
     init: Any = vars(cls)["__init__"]
 
     @functools.wraps(init)
     def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
         init(self, *args, **kwargs)
-        for f in fields:
-            v = getattr(self, f.name)
-            if isinstance(v, np.ndarray):
-                object.__setattr__(self, f.name, read_only(v))
+        state = self.__dict__
+        for name in names:
+            v = state[name]
+            if type(v) is np.ndarray and v.flags.writeable:
+                state[name] = read_only(v)
 
     def __eq__(self: Any, other: Any) -> bool:
         if other.__class__ is not self.__class__:

@@ -1,20 +1,15 @@
 """Reversible shooting for connections leaving the helix X+ (section 7, ERRATA 9, 31, 32).
 
 The pieces are separate so that other connections (homoclinic orbits, orbits with several
-crossings, periodic chains) can reuse them:
+crossings, periodic chains) can reuse them.  The subspaces at X+ and the chart of its unstable
+manifold (:func:`fixed_point_subspaces`, :class:`Chart`, :func:`amplification`) live in
+:mod:`tendril.numerics.manifold` and are re-exported here:
 
-* :func:`fixed_point_subspaces` -- the unstable, left-stable and centre subspaces of the Jacobian
-  at X+ (Schur vectors: well conditioned through T*, where the unstable pair turns from complex
-  to real).
-* :class:`Chart` -- a label for the orbits on the 2-D unstable manifold W^u(X+) that does not
-  depend on the start distance epsilon, and :meth:`Chart.start` -- the start point of the orbit
-  with a given label at distance ~epsilon, corrected onto the level set of the first integrals.
 * :func:`integrate` -- the compiled DOP853 integration of the deviation Y = X - X+ (with tangent
   vectors) until the n-th crossing of a coordinate level.
 * :func:`shoot` / :func:`solve_label` / :func:`find_brackets` / :func:`shoot_from_scratch` --
   the shooting residual F2 at the first downward crossing of F1 = 0 (Fix(R1) = {F1 = F2 = 0}
   on the level set, ERRATA 31), its Newton solution, and the search for brackets without a guess.
-* :func:`amplification` -- why shooting cannot resolve the connection towards K^2/Gamma.
 
 Why the deviation: X+ is O(1) while the start is 1e-9 away from it; integrating Y keeps full
 relative precision along the tail (error control relative to |Y|), so the result does not depend
@@ -29,7 +24,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._frozen import immutable
 from .._validate import ConvergenceError
 from ..model.rod import Rod
 from . import kernels as kn
@@ -54,7 +48,6 @@ __all__ = ["START_DISTANCE", "Subspaces", "fixed_point_subspaces", "level_set_de
 # integration
 
 
-@immutable
 @dataclass(frozen=True)
 class Trajectory:
     """Result of :func:`integrate`: kernel ``status``, nodes ``s`` (n,) and ``Y`` (n, 6) of the
@@ -104,7 +97,6 @@ def integrate(rod: Rod, Xs: NDArray, W0: NDArray, *, s_max: float, rtol: float, 
 # the shooting residual and its solution
 
 
-@immutable
 @dataclass(frozen=True)
 class Shot:
     """One shot from the orbit ``label``: residual ``G`` = F2 at the crossing of F1 = 0, dG/dlabel

@@ -89,7 +89,7 @@ from ..numerics.shooting import (
     make_chart,
 )
 from .base import RodOrbit
-from .vocabulary import json_safe
+from .vocabulary import json_safe, scalar_rows
 
 __all__ = ["KINDS", "Connection", "ConnectionDiagnostics", "Candidate", "ConnectionScan", "find_connections",
            "scan_connections"]
@@ -269,6 +269,10 @@ class Connection(RodOrbit):
             d["self_intersection"] = None if si is None else {"s1": si.s1, "s2": si.s2,
                                                               "point": si.point.tolist()}
         return json_safe(d)
+
+    def summary(self) -> list[tuple[str, Any]]:
+        """The rows a CLI prints: the scalar entries of :meth:`to_dict`, labelled."""
+        return scalar_rows(self.to_dict())
 
     def __repr__(self) -> str:
         return (f"Connection({self.kind}, crossing={self.crossing}, label={self.label:.10g}, "

@@ -50,7 +50,7 @@ from ..numerics.dense import Dense
 from ..numerics.shooting import Trajectory, integrate
 from .base import RodOrbit
 from .connections import DENSE_STEP
-from .vocabulary import json_safe
+from .vocabulary import json_safe, scalar_rows
 
 __all__ = ["FIXES", "PeriodicChain", "ChainDiagnostics", "ChainBranch", "periodic_chain", "periodic_chains",
            "chain_branch"]
@@ -137,6 +137,10 @@ class PeriodicChain(RodOrbit):
                           "fix": self.fix, "index": self.index, "centre": self.centre,
                           "midpoint": self.midpoint, "invariants": self.invariants,
                           "perversion_distance": self.perversion_distance, "diagnostics": diag})
+
+    def summary(self) -> list[tuple[str, Any]]:
+        """The rows a CLI prints: the scalar entries of :meth:`to_dict`, labelled."""
+        return scalar_rows(self.to_dict())
 
     def __repr__(self) -> str:
         return (f"PeriodicChain(T={self.tension:.10g}, P={self.period:.10g}, fix={self.fix!r}, index={self.index}, "

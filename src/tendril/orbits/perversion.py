@@ -26,13 +26,14 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._frozen import immutable
 from .._validate import ConvergenceError, check_choice, check_real
+from ..continuation import Failure
 from ..helices.equilibria import Helix, T_star, asymptotic_helix, kappa_of_tension
 from ..model.kirchhoff import R1
 from ..model.rod import Rod, check_rod
@@ -252,8 +253,19 @@ class Perversion(RodOrbit):
 # solving
 
 
+@overload
+def solve_perversion(rod: Rod, tension: float | None = ..., *, mu: float | None = ..., kappa: float | None = ...,
+                     method: str = ..., tol: float = ..., throw: Literal[True] = ...) -> Perversion: ...
+
+
+@overload
+def solve_perversion(rod: Rod, tension: float | None = ..., *, mu: float | None = ..., kappa: float | None = ...,
+                     method: str = ..., tol: float = ..., throw: Literal[False]) -> Perversion | Failure: ...
+
+
 def solve_perversion(rod: Rod, tension: float | None = None, *, mu: float | None = None,
-                     kappa: float | None = None, method: str = "auto", tol: float = 1e-10) -> Perversion:
+                     kappa: float | None = None, method: str = "auto", tol: float = 1e-10,
+                     throw: bool = True) -> Perversion | Failure:
     """The perversion of ``rod`` at tension T (0 < T < K^2/Gamma), or given ``mu`` or the asymptotic
     curvature ``kappa`` (as :func:`tendril.asymptotic_helix`).
 
@@ -261,13 +273,20 @@ def solve_perversion(rod: Rod, tension: float | None = None, *, mu: float | None
     ``tol``: target accuracy of the orbit (absolute, in the scaled state), 1e-13 <= tol <= 1e-4.
 
     Raises :class:`ParameterError` for T outside (0, K^2/Gamma), Gamma >= 4/3 or tau0 != 0, and
-    :class:`ConvergenceError` (with the numbers) when the tolerance cannot be met.
+    :class:`ConvergenceError` (with the numbers and its :class:`tendril.Status`) when the tolerance
+    cannot be met; with ``throw=False`` that failure is returned instead, as a
+    :class:`tendril.continuation.Failure` (the tension, the Status and the reason).
     """
     check_rod(rod)
     method = check_choice("method", method, METHODS)
     tol = check_real("tol", tol, lo=1e-13, hi=1e-4, lo_closed=True, hi_closed=True)
     helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)
-    return continue_perversion(rod, helix, [], method=method, tol=tol)
+    try:
+        return continue_perversion(rod, helix, [], method=method, tol=tol)
+    except ConvergenceError as e:
+        if throw:
+            raise
+        return Failure(helix.tension, e.status, str(e))
 
 
 def continue_perversion(rod: Rod, helix: Helix, previous: Sequence[tuple[float, Perversion]], *,

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["TABLE_COLUMNS", "LABELS", "json_safe", "labelled"]
+__all__ = ["TABLE_COLUMNS", "LABELS", "json_safe", "labelled", "scalar_rows"]
 
 #: Columns of the family table and the flat record of one perversion, in order.
 TABLE_COLUMNS = ("T", "mu", "kappa", "tau", "kappa1_0", "kappa2_0", "curvature_0", "width", "total_twist",
@@ -50,6 +50,17 @@ def json_safe(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+def scalar_rows(doc: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    """(label, value) rows of the scalar entries of a ``to_dict()`` document and of its sections."""
+    rows: list[tuple[str, Any]] = []
+    for k, v in doc.items():
+        if isinstance(v, Mapping):
+            rows += scalar_rows(v)
+        elif not isinstance(v, list):
+            rows.append((LABELS.get(k, k), v))
+    return rows
 
 
 def labelled(sections: Mapping[str, Mapping[str, Any]], skip: tuple[str, ...] = ()) -> list[tuple[str, Any]]:
