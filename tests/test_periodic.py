@@ -117,3 +117,15 @@ def test_errors():
         periodic_chains(ROD, 2.0)
     with pytest.raises(ConvergenceError, match="chains"):
         periodic_chains(ROD, mu=MU, n=12)  # the 12th would be within 1e-9 of the perversion
+
+
+def test_chain_branch_followed_close_to_the_straight_rod_at_another_tension():
+    """Natural continuation in q (tendril.continuation.natural, with the straight-rod and mirror
+    branches rejected) reaches the pitchfork at the straight rod, q_end = (pi/2)/omega (ERRATA 10),
+    where kappa(0) ~ sqrt(q - q_end); 0.1.0's private loop stopped at P = 58.6 here."""
+    T = 1.1
+    omega = math.sqrt((ROD.K**2 / ROD.Gamma - T) / ROD.Lambda)
+    br = chain_branch(ROD, T)
+    assert 0 < br.q[-1] - 0.5 * math.pi / omega < 0.02 and np.all(np.diff(br.q) < 0)
+    c = periodic_chain(ROD, T, period=19.5, tol=1e-12)
+    assert c.period == pytest.approx(19.5, abs=1e-12) and c.diagnostics.residual <= 1e-12

@@ -27,6 +27,8 @@ class Status(enum.Enum):
     MAX_STEPS = "the continuation stopped after max_steps points; raise max_steps to go further"
     OUT_OF_RANGE = "the continuation left the parameter range it was given"
     NOT_COMPUTED = "not computed: an earlier failure left no neighbour to predict this point from"
+    REJECTED = "the corrected point was rejected by the caller's accept() (it landed on another branch); " \
+               "smaller steps were tried"
 
     @property
     def message(self) -> str:

@@ -67,12 +67,15 @@ def natural(
     p_end: float,
     *,
     settings: NaturalSettings = DEFAULT_NATURAL,
+    accept: Callable[[Array, float, Array], bool] | None = None,
     throw: bool = True,
 ) -> Branch:
     """Follow F(u, p) = 0 from (u0, p0) to p = ``p_end`` in steps of the parameter.
 
     Each step predicts u by the Lagrange polynomial through the last ``settings.order`` points and
     corrects it at fixed p; a step that fails is halved, one that converges fast grows (to dp_max).
+    ``accept(u, p, u_last)``, if given, can reject a converged point (one that landed on another
+    branch, say): it is then treated as a failed step.
     The branch ends at p_end (an "end" point there, stop ``SUCCESS``), after ``max_steps`` points
     (``MAX_STEPS``), or when the step falls below dp_min: ``SINGULAR`` where the branch has turned
     vertical (a fold: F_u singular) or ``STEP_TOO_SMALL`` otherwise.  With ``throw`` a failure raises
@@ -111,6 +114,8 @@ def natural(
         p_new = target if h >= remaining else last.p + sign * h
         guess = _lagrange(rows[-s.order:], p_new)
         res = correct(problem, guess, p_new, tol=s.tol, max_iter=s.max_iter)
+        if res.status.ok and accept is not None and not accept(res.u, p_new, last.u):
+            res = res._replace(status=Status.REJECTED)
         if res.status.ok:
             rows.append(Row(res.u, p_new, 0.0, res.residual, res.iterations))
             if res.iterations <= _FAST:

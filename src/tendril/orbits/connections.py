@@ -206,10 +206,6 @@ class Connection(RodOrbit):
         self._classify()
 
     @property
-    def tension(self) -> float:
-        return self.helix.tension
-
-    @property
     def s_core(self) -> float:
         """Half-length of the computed core [-s_core, s_core]; beyond it the tails are linear."""
         return -float(self._dense.s[0])

@@ -42,6 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._frozen import immutable
 from .._validate import ConvergenceError, check_choice, check_real
+from ..continuation import ContinuationProblem, NaturalSettings, natural
 from ..helices.equilibria import Helix, asymptotic_helix
 from ..model.kirchhoff import R1R2, R2, first_integrals
 from ..model.rod import Rod, check_rod
@@ -106,10 +107,6 @@ class PeriodicChain(RodOrbit):
         self.diagnostics = ChainDiagnostics(
             residual=float(residual), first_integral_drift=float(np.max(np.abs(I - I[0]))),
             level_set_offset=float(I[0, 0] - helix.invariants[0]), iterations=int(iterations), rtol=float(rtol))
-
-    @property
-    def tension(self) -> float:
-        return self.helix.tension
 
     @property
     def period(self) -> float:
@@ -239,33 +236,39 @@ def _q_limit(helix: Helix) -> float:
 
 
 def _branch(rod: Rod, helix: Helix, Xh: NDArray, q_max: float | None, step: float, tol: float) -> ChainBranch:
+    """The chain branch F(kappa(0), q) = (F2(q), kappa2(q)) = 0 (:meth:`_Quarter.shoot`) followed by
+    natural continuation in q (:func:`tendril.continuation.natural`, linear predictor, steps of at
+    most ``step`` halved down to step/1000) from the perversion's centre at q_max down towards the
+    straight rod at q_end = (pi/2)/omega (ERRATA 10), where it meets the trivial branch kappa = 0 at
+    a pitchfork with kappa(0) ~ sqrt(q - q_end).  The straight rod solves the conditions for every
+    q, and the mirror branch (-kappa2) bifurcates there too: a step that lands on either is rejected
+    (and halved)."""
     step = check_real("step", step, lo=0.0, hi=1.0, hi_closed=True)
     q_top = _q_limit(helix) if q_max is None else check_real("q_max", q_max, lo=0.0)
     sh = _Quarter(rod, helix, rtol=1e-12)
     T = helix.tension
     omega2 = (rod.K**2 / rod.Gamma - T) / rod.Lambda
     q_end = 0.5 * math.pi / math.sqrt(omega2)  # the branch starts at the straight rod there
-    zs = [np.array([Xh[3], Xh[4], q_top])]
-    h = step
-    while h >= 1e-3 * step:  # near the straight rod kappa(0) ~ sqrt(q - q_end): halve the step there
-        q = zs[-1][2] - h
-        if q <= q_end:
-            break
-        guess = zs[-1] + (zs[-1] - zs[-2]) * h / (zs[-2][2] - zs[-1][2]) if len(zs) >= 2 else zs[-1].copy()
-        guess[2] = q
-        try:
-            z = sh.solve(guess, _period(q), tol)[0]
-        except ConvergenceError:
-            z = None
-        # the straight rod (kappa = 0) solves the conditions for every q, and the mirror branch
-        # (-kappa2) bifurcates from it too: a step that fails or lands on either is halved
-        if z is None or np.hypot(z[0], z[1]) < 1e-3 * np.hypot(Xh[3], Xh[4]) or z[1] * zs[-1][1] <= 0:
-            h *= 0.5
-            continue
-        zs.append(z)
-    Z = np.array(zs)
-    I1 = Z[:, 0] ** 2 + rod.Lambda * Z[:, 1] ** 2 + 2.0 * T
-    return ChainBranch(q=Z[:, 2].copy(), kappa=Z[:, :2].copy(), I1=I1, perversion_centre=Xh)
+    k_h = math.hypot(Xh[3], Xh[4])
+
+    def derivatives(k: NDArray, q: float) -> tuple[NDArray, NDArray]:
+        J = sh.shoot(np.array([k[0], k[1], q]))[1]
+        return J[:, :2], J[:, 2]
+
+    def on_this_branch(k: NDArray, q: float, k_last: NDArray) -> bool:
+        return bool(math.hypot(k[0], k[1]) >= 1e-3 * k_h and k[1] * k_last[1] > 0)
+
+    problem = ContinuationProblem(residual=lambda k, q: sh.shoot(np.array([k[0], k[1], q]))[0],
+                                  jacobian=derivatives, parameter="q")
+    settings = NaturalSettings(dp=step, dp_max=step, dp_min=1e-3 * step, tol=tol, order=2, max_steps=1_000_000)
+    br = natural(problem, Xh[3:5], q_top, q_end, settings=settings, accept=on_this_branch, throw=False)
+    ok = np.array([s.ok for s in br.status])
+    if br.states is None or not ok.any():
+        raise ConvergenceError(f"no periodic chain near the perversion at q = {q_top:.6g}: {br.reasons[0]}",
+                               br.status[0])
+    q, K = br.table["q"][ok], br.states[ok]
+    I1 = K[:, 0] ** 2 + rod.Lambda * K[:, 1] ** 2 + 2.0 * T
+    return ChainBranch(q=q, kappa=K, I1=I1, perversion_centre=Xh)
 
 
 def _period(q: float) -> _Condition:

@@ -118,10 +118,6 @@ class Perversion(RodOrbit):
     # -- basic data -------------------------------------------------------------------------
 
     @property
-    def tension(self) -> float:
-        return self.helix.tension
-
-    @property
     def s_core(self) -> float:
         """Half-length of the computed core [-s_core, s_core]; beyond it the tails are linear."""
         return -float(self._s[0])
