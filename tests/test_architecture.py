@@ -29,8 +29,8 @@ ALLOWED = {
     "sweep": BELOW_ORBITS | {"orbits", "finite"},
     "explore": BELOW_ORBITS | {"orbits", "normal_forms", "finite", "figures"},
     "figures": BELOW_ORBITS | {"orbits", "normal_forms", "finite"},
-    "cli": BELOW_ORBITS | {"orbits", "normal_forms", "finite", "figures", "_cli", "explore"},
-    "_cli": BELOW_ORBITS | {"orbits", "normal_forms", "finite", "figures", "_cli", "explore"},
+    "cli": BELOW_ORBITS | {"orbits", "normal_forms", "finite", "figures", "_cli", "explore", "sweep"},
+    "_cli": BELOW_ORBITS | {"orbits", "normal_forms", "finite", "figures", "_cli", "explore", "sweep"},
     "__main__": {"cli"},
     "__init__": BELOW_ORBITS | {"orbits", "normal_forms"},
 }

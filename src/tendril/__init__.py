@@ -12,7 +12,7 @@ Layout (the paper's chapters plus what we add; ``docs/architecture.md`` has the 
 ``orbits/``        section 7, results: perversion, family, connections, periodic chains
 ``figures/``       the paper's figures by section; ``plotting`` (Axes in, Axes out)
 ``finite/``        clamped finite rods (planned); ``explore/``: the browser explorer (planned);
-                   ``sweep``: parameter sweeps, Dask -> xarray/Zarr (planned, beside ``orbits``)
+                   ``sweep/``: parameter sweeps on Dask, stored as xarray datasets in Zarr
 ``cli.py``         the command line, with one module per command in ``_cli/``
 =================  ==========================================================================
 
@@ -119,7 +119,7 @@ __all__ = sorted([*(n for n, v in globals().items()
 
 #: submodules reachable as attributes (``tendril.springs.perversion_spring_tension``)
 _SUBMODULES = (*_MOVED, "figures", "continuation", "model", "helices", "normal_forms", "numerics",
-               "geometry", "orbits", "finite", "explore")
+               "geometry", "orbits", "finite", "explore", "sweep")
 
 
 class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
