@@ -15,9 +15,13 @@ __all__ = ["atomic_path", "write_text_atomic"]
 def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
 
-    Nothing is left behind half-written: on error the temporary file is removed.
+    Nothing is left behind half-written: on any exception, KeyboardInterrupt (SIGINT) and the
+    CLI's SIGTERM exception included, the temporary file is removed.  (A process killed without
+    running Python code, SIGKILL, can leave its hidden ``.NAME.XXXX`` temporary.)
     """
     target = Path(path)
+    if not os.fspath(path) or not target.name:
+        raise IsADirectoryError(f"{os.fspath(path)!r} names no file")
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = _new_temporary(target, suffix or target.suffix or ".tmp")
     try:
@@ -31,14 +35,20 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
 
 def _new_temporary(target: Path, suffix: str) -> Path:
     """Create an empty file with a fresh name beside ``target``, mode 0666 less the umask (as an
-    ordinary file; mkstemp would make it 0600)."""
+    ordinary file; mkstemp would make it 0600).  An exception (also an interrupt) that arrives after
+    the file was made removes it before it propagates."""
     for _ in range(100):
         tmp = target.parent / f".{target.name}.{secrets.token_hex(6)}{suffix}"
         try:
             os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+            return tmp
         except FileExistsError:
             continue
-        return tmp
+        except BaseException:
+            with contextlib.suppress(OSError):
+                if tmp.exists():
+                    os.unlink(tmp)
+            raise
     raise FileExistsError(f"could not create a temporary file beside {target}")
 
 

@@ -8,7 +8,9 @@ import enum
 import math
 from typing import Any
 
-__all__ = ["ParameterError", "ConvergenceError", "Status", "check_real", "check_choice"]
+import numpy as np
+
+__all__ = ["ParameterError", "ConvergenceError", "Status", "check_real", "check_int", "check_choice", "check_size"]
 
 
 class ParameterError(ValueError):
@@ -61,13 +63,24 @@ def check_real(
 ) -> float:
     """Return ``value`` as a float, or raise :class:`ParameterError` naming ``name``.
 
-    ``lo``/``hi`` bound the valid range (open unless ``lo_closed``/``hi_closed``).
+    ``lo``/``hi`` bound the valid range (open unless ``lo_closed``/``hi_closed``).  Accepted: Python
+    and NumPy integers and floats (and anything else ``float()`` takes that is not text); rejected:
+    booleans (``True`` is not the number 1 here) and strings, even numeric ones (the command line
+    parses its text to numbers before validating), so every entry point follows one rule.
     """
     rng = _range_text(lo, hi, lo_closed, hi_closed)
+    if isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} = {value!r} is a boolean, not a number; valid range: {rng}{why}")
+    if isinstance(value, (str, bytes)):
+        raise ParameterError(f"{name} = {value!r} is text, not a number; valid range: {rng}{why}")
+    if isinstance(value, np.ndarray) and value.ndim > 0:
+        raise ParameterError(f"{name} = {_short(value)} is an array, not a number; valid range: {rng}{why}")
     try:
         x = float(value)
+    except OverflowError:
+        raise ParameterError(f"{name} = {_short(value)} is not finite as a float; valid range: {rng}{why}") from None
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {value!r} is not a number; valid range: {rng}{why}") from None
+        raise ParameterError(f"{name} = {_short(value)} is not a number; valid range: {rng}{why}") from None
     if not math.isfinite(x):
         raise ParameterError(f"{name} = {x} is not finite; valid range: {rng}{why}")
     bad_lo = lo is not None and (x < lo or (x == lo and not lo_closed))
@@ -77,11 +90,44 @@ def check_real(
     return x
 
 
+def check_int(name: str, value: Any, *, lo: int | None = None, hi: int | None = None, why: str = "") -> int:
+    """Return ``value`` as an int in ``[lo, hi]`` (closed), or raise :class:`ParameterError` naming ``name``.
+
+    Accepted: Python and NumPy integers; rejected: booleans, floats (also integral ones such as
+    16.0) and strings."""
+    rng = ("any integer" if lo is None and hi is None else
+           f"integers >= {lo}" if hi is None else
+           f"integers <= {hi}" if lo is None else f"integers in [{lo}, {hi}]")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ParameterError(f"{name} = {_short(value)} is not an integer; valid range: {rng}{why}")
+    n = int(value)
+    if (lo is not None and n < lo) or (hi is not None and n > hi):
+        shown = f"{n}" if abs(n) < 10**15 else f"{float(n):.3g}"
+        raise ParameterError(f"{name} = {shown} is out of range; valid range: {rng}{why}")
+    return n
+
+
+def check_size(what: str, n: float, limit: float, advice: str = "") -> None:
+    """Raise :class:`ParameterError` if a request for ``n`` points (array rows, mesh vertices, ...)
+    exceeds ``limit``: called before anything of that size is allocated or computed.  ``what``
+    names the parameters that set ``n``; ``advice`` (e.g. "a larger ds") says how to ask for less."""
+    if not n <= limit:  # also NaN
+        raise ParameterError(f"{what} asks for {n:.3g} points; valid: at most {limit:.3g}"
+                             + (f" ({advice})" if advice else ""))
+
+
 def check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
     """Return ``value`` if it is one of ``choices``, else raise :class:`ParameterError`."""
-    if value not in choices:
-        raise ParameterError(f"{name} = {value!r} is not a known option; choose one of {', '.join(map(repr, choices))}")
+    if not isinstance(value, str) or value not in choices:
+        raise ParameterError(f"{name} = {_short(value)} is not a known option; choose one of "
+                             f"{', '.join(map(repr, choices))}")
     return value
+
+
+def _short(value: Any) -> str:
+    """``repr(value)``, cut to one short line (an array or a long string is shown by its start)."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _range_text(lo: float | None, hi: float | None, lo_closed: bool, hi_closed: bool) -> str:

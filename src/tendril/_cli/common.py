@@ -4,16 +4,21 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from typing import Any, TypedDict
 
 import numpy as np
 
-from .._validate import ParameterError
+from .._validate import ParameterError, check_real
 from ..model.rod import CrossSection, Rod
 
+#: Range of the SI material inputs (Pa, m, 1/m): the section's fourth powers d^4 and the products
+#: E I K^2 must stay normal doubles (a 1e-300 m wire gives I = 0).
+SI_RANGE = (1e-30, 1e30)
+
 __all__ = ["add_rod_options", "add_material_options", "add_tension_options", "TensionChoice", "tension_choice",
-           "rod_from_args", "emit", "to_jsonable"]
+           "rod_from_args", "emit", "to_jsonable", "json_text", "print_json", "check_out_path"]
 
 
 class TensionChoice(TypedDict):
@@ -69,29 +74,66 @@ def rod_from_args(args: argparse.Namespace) -> Rod:
     if any(v is not None for v in (E, nu, d, c)):
         if E is None or nu is None or d is None or c is None:
             raise ParameterError("material input needs all of --E, --poisson, --wire-diameter, --curvature")
+        why = " (SI units; the section's d^4 and E I K^2 must be normal doubles)"
+        E, d, c = (check_real(flag, v, lo=SI_RANGE[0], hi=SI_RANGE[1], lo_closed=True, hi_closed=True, why=why)
+                   for flag, v in (("--E", E), ("--wire-diameter", d), ("--curvature", c)))
         return Rod.from_material(E=E, poisson=nu, section=CrossSection.circle(d), curvature=c)
     return Rod(K=args.K, Lambda=args.Lambda, Gamma=args.Gamma, tau0=getattr(args, "tau0", 0.0) or 0.0)
 
 
-def to_jsonable(x: Any) -> Any:
+def to_jsonable(x: Any, reasons: dict[str, str] | None = None, where: str = "") -> Any:
+    """``x`` as plain JSON values (NumPy to Python, complex to {"re", "im"}); a NaN or an infinity
+    becomes None, with the reason recorded in ``reasons`` under its path (``where``)."""
     if isinstance(x, dict):
-        return {k: to_jsonable(v) for k, v in x.items()}
+        return {str(k): to_jsonable(v, reasons, f"{where}.{k}" if where else str(k)) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [to_jsonable(v) for v in x]
+        return [to_jsonable(v, reasons, f"{where}[{i}]") for i, v in enumerate(x)]
     if isinstance(x, np.ndarray):
-        return to_jsonable(x.tolist())
-    if isinstance(x, complex):
-        return {"re": x.real, "im": x.imag}
+        return to_jsonable(x.tolist(), reasons, where)
     if isinstance(x, np.generic):
-        return to_jsonable(x.item())
+        return to_jsonable(x.item(), reasons, where)
+    if isinstance(x, complex):
+        return {"re": to_jsonable(x.real, reasons, f"{where}.re"), "im": to_jsonable(x.imag, reasons, f"{where}.im")}
+    if isinstance(x, float) and not math.isfinite(x):
+        if reasons is not None:
+            reasons[where or "value"] = ("not defined here (NaN)" if math.isnan(x) else
+                                         f"{'+' if x > 0 else '-'}infinity (no finite value: unbounded or absent)")
+        return None
     return x
+
+
+def json_text(doc: Any, *, indent: int | None = 2) -> str:
+    """Standard JSON for ``doc``: never a NaN or Infinity token (``allow_nan=False``, so a value
+    that slips through is an error, not a file other programs cannot read).  Non-finite numbers
+    become null with the reason under the top-level "null_reasons" (merged with the reasons a
+    result's ``to_dict()`` already gives, which win)."""
+    reasons: dict[str, str] = {}
+    out = to_jsonable(doc, reasons)
+    if reasons and isinstance(out, dict):
+        given = out.get("null_reasons")
+        out["null_reasons"] = {**reasons, **given} if isinstance(given, dict) else reasons
+    return json.dumps(out, indent=indent, allow_nan=False)
+
+
+def print_json(doc: Any) -> None:
+    """``doc`` as standard JSON (:func:`json_text`) on stdout."""
+    sys.stdout.write(json_text(doc) + "\n")
+
+
+def check_out_path(flag: str, value: str) -> str:
+    """An output path given on the command line: not empty (``''`` would mean the current folder),
+    no NUL character."""
+    if not value.strip():
+        raise ParameterError(f"{flag} = {value!r} is empty; valid: a file or folder name")
+    if "\0" in value:
+        raise ParameterError(f"{flag} = {value!r} contains a NUL character; valid: a file or folder name")
+    return value
 
 
 def emit(args: argparse.Namespace, title: str, rows: dict[str, Any]) -> None:
     """Print ``rows`` as an aligned table, or as JSON with --json."""
     if getattr(args, "json", False):
-        json.dump(to_jsonable(rows), sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(rows)
         return
     print(title)
     w = max(len(k) for k in rows)

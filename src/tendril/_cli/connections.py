@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 
 from .._version import __version__
 from ..helices.equilibria import asymptotic_helix
 from ..orbits.connections import KINDS, find_connections
-from .common import add_rod_options, add_tension_options, rod_from_args, tension_choice, to_jsonable
+from .common import add_rod_options, add_tension_options, print_json, rod_from_args, tension_choice
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,8 +37,7 @@ def run(args: argparse.Namespace) -> int:
                               "max_crossings": args.max_crossings, "n_labels": args.n_labels,
                               "resolution": args.resolution},
                "connections": [c.to_dict(contact=True) for c in found]}
-        json.dump(to_jsonable(out), sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(out)
         return 0
     print(f"{len(found)} {args.kind} connections within {args.max_crossings} crossings at T = {h.tension:.10g} "
           f"(mu = {h.mu:.6g}, kappa = {h.curvature:.6g}; K={rod.K:g}, Lambda={rod.Lambda:.6g}, Gamma={rod.Gamma:.6g})")

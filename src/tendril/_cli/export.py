@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 import numpy as np
 
-from .._validate import ParameterError, check_real
+from .._validate import ParameterError, check_int, check_real, check_size
 from ..geometry.export import FORMATS, export_obj, export_stl, export_vtp
-from ..geometry.frame import rod_shape
-from ..geometry.mesh import tube_mesh
+from ..geometry.frame import default_half_length, rod_shape
+from ..geometry.mesh import MAX_SIDES, MAX_VERTICES, tube_mesh
 from ..geometry.thickness import max_diameter
 from ..model.rod import Rod
 from ..orbits.base import RodOrbit
 from ..orbits.helix import HelixOrbit
-from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice
+from .common import add_rod_options, add_tension_options, check_out_path, emit, rod_from_args, tension_choice
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="arclength of the exported piece, centred on the perversion (default: its core "
                         "plus three helix turns each way)")
     p.add_argument("--helix", action="store_true", help="export the asymptotic helix X+ instead of the perversion")
-    p.add_argument("--sides", type=int, default=16, help="mesh vertices per ring (default 16)")
+    p.add_argument("--sides", type=int, default=16, help=f"mesh vertices per ring, 3 to {MAX_SIDES} (default 16)")
     p.add_argument("--rings-per-length", type=float, default=8.0,
                    help="mesh rings (or .vtp points, x2.5) per unit arclength (default 8)")
     p.add_argument("--frame", choices=("rmf", "directors"), default="rmf",
@@ -52,31 +53,42 @@ def _orbit(rod: Rod, args: argparse.Namespace) -> RodOrbit:
     return solve_perversion(rod, **tension_choice(args, rod))
 
 
+def _check_vertices(length: float, per: float, per_ring: int, fmt: str) -> None:
+    """The points (.vtp) or mesh vertices of an export of ``length`` at ``per`` rings per unit length."""
+    n = (math.ceil(length * per) + 1) * per_ring
+    what = "--length x --rings-per-length" + ("" if fmt == "vtp" else " x --sides")
+    check_size(what, n, MAX_VERTICES, "a shorter --length or fewer rings" + ("" if fmt == "vtp" else " or sides"))
+
+
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
     D = check_real("diameter", args.diameter, lo=0.0)
-    fmt = args.format or Path(args.out).suffix.lstrip(".").lower()
+    out = check_out_path("--out", args.out)
+    fmt = args.format or Path(out).suffix.lstrip(".").lower()
     if fmt not in FORMATS:
-        raise ParameterError(f"format = {fmt!r} is not known (from --out {args.out!r}); choose one of "
+        raise ParameterError(f"format = {fmt!r} is not known (from --out {out!r}); choose one of "
                              f"{', '.join(FORMATS)} with --format")
-    suffix = Path(args.out).suffix.lstrip(".").lower()
+    suffix = Path(out).suffix.lstrip(".").lower()
     if args.format and suffix in FORMATS and suffix != fmt:
         raise ParameterError(f"--format = {fmt!r} does not match the --out suffix {suffix!r}; use one of them")
     rpl = check_real("rings-per-length", args.rings_per_length, lo=0.0, hi=1000.0, hi_closed=True)
-    check_real("sides", args.sides, lo=3, hi=256, lo_closed=True, hi_closed=True)
-    orbit = _orbit(rod, args)
+    sides = check_int("sides", args.sides, lo=3, hi=MAX_SIDES)
+    per = 2.5 * rpl if fmt == "vtp" else rpl
+    per_ring = 1 if fmt == "vtp" else sides
     if args.length is None:
         s_range = None
-    else:
-        half = 0.5 * check_real("length", args.length, lo=0.0, hi=1e5, hi_closed=True)
+    else:  # the size is known before any work: check it first
+        half = 0.5 * check_real("length", args.length, lo=1e-3, hi=1e5, lo_closed=True, hi_closed=True)
+        s_range = (-half, half)
+        _check_vertices(2 * half, per, per_ring, fmt)
+    orbit = _orbit(rod, args)
+    if s_range is None:
+        half = default_half_length(orbit)
+        _check_vertices(2 * half, per, per_ring, fmt)
         s_range = (-half, half)
     thick = max_diameter(orbit, s_range)
     lo, hi = thick.s_range
-    per = 2.5 * rpl if fmt == "vtp" else rpl
     n = max(int(np.ceil((hi - lo) * per)), 1) + 1
-    if n * (1 if fmt == "vtp" else args.sides) > 2e7:
-        raise ParameterError(f"--length x --rings-per-length x --sides asks for {n * args.sides:.3g} mesh vertices; "
-                             "valid: at most 2e7 (a shorter --length or fewer rings)")
     s = np.linspace(lo, hi, n)
     shape = rod_shape(orbit, s)
     rows = {"file": args.out, "format": fmt, "object": "helix" if args.helix else "perversion",
@@ -87,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
         export_vtp(shape, args.out, diameter=D)
         rows["points"] = shape.s.size
     else:
-        mesh = tube_mesh(shape, D, sides=args.sides, caps=not args.no_caps, frame=args.frame)
+        mesh = tube_mesh(shape, D, sides=sides, caps=not args.no_caps, frame=args.frame)
         (export_obj if fmt == "obj" else export_stl)(mesh, args.out)
         rows["vertices"], rows["triangles"] = mesh.vertices.shape[0], mesh.faces.shape[0]
     rows["axial length"] = shape.axial_length

@@ -7,10 +7,11 @@ import sys
 import time
 from typing import Any
 
+from .._io import write_text_atomic
 from .._validate import ParameterError, check_real
 from ..orbits.family import PARAMETERS, perversion_family
 from ..orbits.perversion import METHODS
-from .common import add_rod_options, emit, rod_from_args
+from .common import add_rod_options, check_out_path, emit, json_text, rod_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
     tensions, values = _numbers("--tensions", args.tensions), _numbers("--values", args.values)
-    if args.out is not None and not args.out.lower().endswith((".csv", ".json")):
+    if args.out is not None and not check_out_path("--out", args.out).lower().endswith((".csv", ".json")):
         raise ParameterError(f"--out = {args.out!r} must end in .csv or .json")
     check_real("--tol", args.tol, lo=1e-13, hi=1e-4, lo_closed=True, hi_closed=True)
     progress = None if args.quiet else _progress
@@ -47,7 +48,11 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write("\n")
     rows: dict[str, Any] = {**dict(fam.summary()), "time (s)": elapsed}
     if args.out is not None:
-        rows["file"] = f"{args.out} ({fam.save(args.out)})"
+        if args.out.lower().endswith(".json"):  # standard JSON: NaN never written (allow_nan=False)
+            write_text_atomic(args.out, json_text(fam.to_dict(), indent=1))
+            rows["file"] = f"{args.out} (json)"
+        else:
+            rows["file"] = f"{args.out} ({fam.save(args.out)})"
     emit(args, f"Perversion family (K={rod.K:g}, Lambda={rod.Lambda:g}, Gamma={rod.Gamma:g})", rows)
     return 0
 
@@ -56,9 +61,12 @@ def _numbers(flag: str, text: str | None) -> list[float] | None:
     if text is None:
         return None
     try:
-        return [float(x) for x in text.split(",") if x.strip()]
+        numbers = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
         raise ParameterError(f"{flag} = {text!r} is not a comma-separated list of numbers") from None
+    if not numbers:
+        raise ParameterError(f"{flag} = {text!r} is empty; valid: a comma-separated list of numbers")
+    return [check_real(f"{flag}[{i}]", x) for i, x in enumerate(numbers)]
 
 
 def _progress(done: int, total: int) -> None:

@@ -8,6 +8,7 @@ import time
 from typing import TYPE_CHECKING
 
 from .._validate import ParameterError
+from .common import check_out_path
 
 if TYPE_CHECKING:  # tendril.figures needs matplotlib: imported only when the command runs
     from ..figures import FigureResult
@@ -29,7 +30,7 @@ def _parse_only(text: str | None) -> list[int] | None:
         return None
     try:
         nums = [int(x) for x in text.split(",") if x.strip()]
-    except ValueError:
+    except ValueError:  # also int() of a number too long to convert
         raise ParameterError(f"--only = {text!r} is not a comma-separated list of figure numbers") from None
     if not nums:
         raise ParameterError("--only is empty; give figure numbers such as 13,21")
@@ -61,12 +62,14 @@ class _Progress:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_out_path("--out", args.out)
+    only = _parse_only(args.only)
     import matplotlib
 
     matplotlib.use("Agg")  # files only, never a window
     from ..figures import FigureUnavailable, make_figures
 
-    results = make_figures(args.out, _parse_only(args.only), quick=args.quick, progress=_Progress())
+    results = make_figures(args.out, only, quick=args.quick, progress=_Progress())
     missing = [k for k, r in results.items() if isinstance(r, FigureUnavailable)]
     print(f"wrote {len(results) - len(missing)} figures to {args.out} (PNG, PDF, CSV each)")
     for k, r in sorted(results.items()):

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from .._validate import ParameterError
+from .._validate import ParameterError, check_int
 from ..normal_forms import _generated as gen
 from ..normal_forms.reduction import approximate_perversion, normal_form_coefficients
 from ..normal_forms.zeta3 import PSI_TILDE_MIN, heteroclinic_level
 from .common import add_rod_options, emit, rod_from_args
+
+#: --latex orders: the derivation takes ~2 s at order 2-3 and ~10 s at order 4, but ~100 s at order 5 and
+#: more than 5 minutes at order 6 (sections 4 and 6 together, measured on one core)
+LATEX_ORDERS = (2, 4)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "polynomials at that order; --latex prints the symbolic results (needs SymPy).")
     p.add_argument("--order", type=int, default=3,
                    help=f"expansion order: {', '.join(map(str, gen.SECTION4_ORDERS))} from the generated code "
-                   "(default 3, the paper's); with --latex any order >= 2")
+                   f"(default 3, the paper's); with --latex {LATEX_ORDERS[0]} to {LATEX_ORDERS[1]}")
     p.add_argument("--mu", type=float, default=None,
                    help="also give psi, psi~ and the normal-form helix at mu = sqrt(T) - K/sqrt(Gamma) < 0")
     p.add_argument("--latex", action="store_true", help="print the symbolic results as LaTeX (SymPy)")
@@ -41,7 +45,8 @@ def run(args: argparse.Namespace) -> int:
     c = normal_form_coefficients(rod)
     if args.order not in gen.SECTION4_ORDERS:
         raise ParameterError(f"--order = {args.order} is not generated; valid: "
-                             f"{', '.join(map(str, gen.SECTION4_ORDERS))} (any order >= 2 with --latex)")
+                             f"{', '.join(map(str, gen.SECTION4_ORDERS))} ({LATEX_ORDERS[0]} to {LATEX_ORDERS[1]} "
+                             "with --latex)")
     rows: dict = {
         "i1 (91)": c.i1, "i2 (91)": c.i2, "i3, i4 (next terms)": [c.i3, c.i4],
         "alpha1 (100)": c.alpha1, "beta1 (101)": c.beta1, "alpha2 (103)": c.alpha2, "beta2 (104)": c.beta2,
@@ -69,8 +74,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _latex(args: argparse.Namespace) -> int:
-    if args.order < 2:
-        raise ParameterError(f"--order = {args.order} is out of range; valid: >= 2")
+    check_int("--order", args.order, lo=LATEX_ORDERS[0], hi=LATEX_ORDERS[1],
+              why=" with --latex (the symbolic derivation takes ~10 s at order 4, ~100 s at 5 and minutes beyond; "
+                  "from Python, tendril.normal_forms.symbolic.derive_section4 goes to order 6, derive_section6 to 5)")
     try:
         from ..normal_forms import symbolic
     except ImportError as e:

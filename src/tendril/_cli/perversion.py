@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 import io
-import json
 import math
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -17,7 +15,16 @@ from .._validate import ParameterError, check_real
 from .._version import __version__
 from ..geometry.frame import rod_shape
 from ..orbits.perversion import METHODS, Perversion, solve_perversion
-from .common import add_rod_options, add_tension_options, emit, rod_from_args, tension_choice, to_jsonable
+from .common import (
+    add_rod_options,
+    add_tension_options,
+    check_out_path,
+    emit,
+    json_text,
+    print_json,
+    rod_from_args,
+    tension_choice,
+)
 
 if TYPE_CHECKING:
     from ..geometry.thickness import SelfIntersection
@@ -51,14 +58,16 @@ def run(args: argparse.Namespace) -> int:
     ds = check_real("--ds", args.ds, lo=0.0, hi=10.0, hi_closed=True)
     S_given = None if args.half_length is None else check_real("--half-length", args.half_length, lo=0.0,
                                                                hi=1e5, hi_closed=True)
+    if args.out is not None:
+        check_out_path("--out", args.out)
+        if S_given is not None:  # the size is known before solving: say so at once
+            _check_points(S_given, ds)
     pv = solve_perversion(rod, **tension_choice(args, rod, default_mu=-0.1), method=args.method, tol=args.tol)
     rows = dict(pv.summary()) | {"self-intersection": _where(pv.self_intersection)}
     doc = pv.to_dict() | {"self_intersection": _intersection(pv.self_intersection)}
     if args.out is not None:
         S = 0.5 * pv.width + 4 * math.pi / pv.helix.wavenumber if S_given is None else S_given
-        if 2 * S / ds > MAX_POINTS:
-            raise ParameterError(f"--half-length / --ds = {S:.6g} / {ds:.6g} asks for {2 * S / ds:.3g} points; "
-                                 f"valid: at most {MAX_POINTS:g} (a larger --ds or a shorter --half-length)")
+        _check_points(S, ds)
         files = write_files(pv, Path(args.out), S, ds, doc)
         if not args.no_picture:
             from ..figures import perversion_picture
@@ -66,12 +75,17 @@ def run(args: argparse.Namespace) -> int:
             files += [str(p) for p in perversion_picture(pv, args.out)]
         rows["files"] = doc["written"] = files
     if args.json:  # the result's own to_dict(): the keys of tendril.orbits.vocabulary
-        json.dump(to_jsonable(doc), sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(doc)
         return 0
     emit(args, f"Perversion at T = {pv.tension:.12g} (K={rod.K:g}, Lambda={rod.Lambda:g}, Gamma={rod.Gamma:g})",
          rows)
     return 0
+
+
+def _check_points(S: float, ds: float) -> None:
+    if not 2 * S / ds <= MAX_POINTS:
+        raise ParameterError(f"--half-length / --ds = {S:.6g} / {ds:.6g} asks for {2 * S / ds:.3g} points; "
+                             f"valid: at most {MAX_POINTS:g} (a larger --ds or a shorter --half-length)")
 
 
 def _where(si: SelfIntersection | None) -> str:
@@ -98,7 +112,7 @@ def write_files(pv: Perversion, out: Path, half_length: float, ds: float, result
     doc = {"tendril_version": __version__, **result,
            "files": {"orbit": "perversion_orbit.csv", "columns": list(ORBIT_COLUMNS),
                      "half_length": half_length, "ds": float(s[1] - s[0])}}
-    paths.append(write_text_atomic(out / "perversion.json", json.dumps(to_jsonable(doc), indent=1)))
+    paths.append(write_text_atomic(out / "perversion.json", json_text(doc, indent=1)))
     return [str(p) for p in paths]
 
 

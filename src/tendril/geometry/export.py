@@ -15,10 +15,9 @@ All files are written atomically (:func:`tendril._io.atomic_path`).
 
 from __future__ import annotations
 
-import io
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TextIO
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -28,7 +27,7 @@ from .._io import atomic_path
 from .._validate import ParameterError, check_real
 from ..model.solution import RodSolution
 from .frame import Shape
-from .mesh import TubeMesh, shape_of, tube_mesh
+from .mesh import MAX_RINGS_PER_LENGTH, MAX_VERTICES, TubeMesh, _shape_of, tube_mesh
 
 if TYPE_CHECKING:
     import trimesh
@@ -43,13 +42,16 @@ def export_vtp(source: RodSolution | Shape, path: str | os.PathLike, *, diameter
     """Write the centerline of ``source`` as a VTK PolyData polyline (.vtp); returns the path.
 
     ``s``: arclengths of the points (default: a Shape's own grid, or for an orbit
-    ``points_per_length`` points per unit length over its core plus three helix turns each way).
+    ``points_per_length`` points per unit length, at most 1e4, over its core plus three helix turns
+    each way); at most :data:`tendril.geometry.mesh.MAX_VERTICES` points, checked before any work.
+    The file is written as it is formatted (streamed into its temporary), not built in memory first.
     """
     D = check_real("diameter", diameter, lo=0.0)
     if isinstance(source, Shape) or s is not None:
-        shape = shape_of(source, s=s)
+        shape = _shape_of(source, s, None, 1, MAX_VERTICES, "points")
     else:
-        shape = shape_of(source, rings_per_length=check_real("points_per_length", points_per_length, lo=0.0))
+        ppl = check_real("points_per_length", points_per_length, lo=0.0, hi=MAX_RINGS_PER_LENGTH, hi_closed=True)
+        shape = _shape_of(source, None, ppl, 1, MAX_VERTICES, "points")
     n = shape.s.size
     point_data: dict[str, NDArray] = {
         "radius": np.full(n, 0.5 * D), "s": shape.s, "curvature": shape.curvature,
@@ -57,26 +59,24 @@ def export_vtp(source: RodSolution | Shape, path: str | os.PathLike, *, diameter
         "handedness": shape.handedness.astype(np.int32), "tangent": shape.tangent, "d1": shape.d[:, 0],
     }
     field = _field_data(shape, D)
-    out = io.StringIO()
-    out.write('<?xml version="1.0"?>\n<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" '
-              'header_type="UInt64">\n  <PolyData>\n')
-    out.write("    <FieldData>\n")
-    for name, value in field.items():
-        _data_array(out, name, np.atleast_1d(np.asarray(value, dtype=float)), tuples=True)
-    out.write("    </FieldData>\n")
-    out.write(f'    <Piece NumberOfPoints="{n}" NumberOfVerts="0" NumberOfLines="1" NumberOfStrips="0" '
-              'NumberOfPolys="0">\n')
-    out.write('      <PointData Scalars="radius" Vectors="tangent">\n')
-    for name, arr in point_data.items():
-        _data_array(out, name, arr)
-    out.write("      </PointData>\n      <Points>\n")
-    _data_array(out, "Points", shape.x)
-    out.write("      </Points>\n      <Lines>\n")
-    _data_array(out, "connectivity", np.arange(n, dtype=np.int64))
-    _data_array(out, "offsets", np.array([n], dtype=np.int64))
-    out.write("      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n")
-    with atomic_path(path) as tmp:
-        tmp.write_text(out.getvalue())
+    with atomic_path(path) as tmp, open(tmp, "w") as out:
+        out.write('<?xml version="1.0"?>\n<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" '
+                  'header_type="UInt64">\n  <PolyData>\n')
+        out.write("    <FieldData>\n")
+        for name, value in field.items():
+            _data_array(out, name, np.atleast_1d(np.asarray(value, dtype=float)), tuples=True)
+        out.write("    </FieldData>\n")
+        out.write(f'    <Piece NumberOfPoints="{n}" NumberOfVerts="0" NumberOfLines="1" NumberOfStrips="0" '
+                  'NumberOfPolys="0">\n')
+        out.write('      <PointData Scalars="radius" Vectors="tangent">\n')
+        for name, arr in point_data.items():
+            _data_array(out, name, arr)
+        out.write("      </PointData>\n      <Points>\n")
+        _data_array(out, "Points", shape.x)
+        out.write("      </Points>\n      <Lines>\n")
+        _data_array(out, "connectivity", np.arange(n, dtype=np.int64))
+        _data_array(out, "offsets", np.array([n], dtype=np.int64))
+        out.write("      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n")
     return Path(path)
 
 
@@ -111,7 +111,14 @@ def export_stl(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, 
     return Path(path)
 
 
+_MESH_OPTIONS = ("s", "rings_per_length", "sides", "caps", "frame")
+
+
 def _mesh(source: RodSolution | Shape | TubeMesh, diameter: float | None, options: dict[str, Any]) -> TubeMesh:
+    unknown = sorted(set(options) - set(_MESH_OPTIONS))
+    if unknown:
+        raise ParameterError(f"unknown mesh option(s) {', '.join(map(repr, unknown))}; valid: "
+                             f"{', '.join(_MESH_OPTIONS)}")
     if isinstance(source, TubeMesh):
         if diameter is not None or options:
             raise ParameterError("a TubeMesh is written as it is; give diameter and mesh options only "
@@ -143,7 +150,7 @@ def _field_data(shape: Shape, D: float) -> dict[str, float]:
 _VTK_TYPES = {"f": "Float64", "i": "Int64"}
 
 
-def _data_array(out: io.StringIO, name: str, arr: NDArray, *, tuples: bool = False) -> None:
+def _data_array(out: TextIO, name: str, arr: NDArray, *, tuples: bool = False) -> None:
     arr = np.asarray(arr)
     kind = "i" if np.issubdtype(arr.dtype, np.integer) else "f"
     vtype = "Int32" if arr.dtype == np.int32 else _VTK_TYPES[kind]

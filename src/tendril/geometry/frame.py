@@ -35,12 +35,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._frozen import immutable
-from .._validate import ParameterError, check_real
+from .._validate import ParameterError, check_real, check_size
 from ..model.kirchhoff import moment, rhs
 from ..model.rod import Rod
 from ..model.solution import RodSolution
 
-__all__ = ["Shape", "rod_shape", "default_half_length", "arclength_grid"]
+__all__ = ["Shape", "rod_shape", "default_half_length", "arclength_grid", "MAX_STEPS", "MAX_TURNS"]
 
 _GAUSS3 = (0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) / 10.0)  # Gauss-Legendre nodes
 
@@ -55,8 +55,33 @@ def _diff_weights(at: float) -> NDArray:
 
 _DIFF5 = (_diff_weights(0.0), _diff_weights(1.0))
 DEFAULT_MAX_STEP = 0.05
-#: Largest number of integration steps of one :func:`rod_shape` (memory: ~0.5 kB a step).
+#: Largest number of integration steps of one :func:`rod_shape`, requested points included (memory:
+#: ~0.5 kB a step), and of the points of one :func:`arclength_grid`.
 MAX_STEPS = 4e6
+#: Largest number of helix turns beyond the core in a default window (:func:`default_half_length`).
+MAX_TURNS = 1e5
+
+
+def _arclengths(name: str, s: ArrayLike) -> NDArray:
+    """``s`` as a float array (at least 1-D); booleans, text and complex numbers are refused."""
+    try:
+        a = np.asarray(s)
+    except (TypeError, ValueError) as e:  # ragged nested sequences
+        raise ParameterError(f"{name} must be an array of arclengths ({e})") from None
+    if a.dtype.kind not in "iuf":
+        try:
+            if a.dtype.kind in "bUSVcmM":
+                raise TypeError(a.dtype)
+            a = a.astype(float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name} = {_short(s)} is not an array of real numbers (dtype {a.dtype}); "
+                                 "valid: finite floats") from None
+    return np.atleast_1d(a.astype(float, copy=False))
+
+
+def _short(x: object) -> str:
+    text = " ".join(repr(x).split())
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 @immutable
@@ -144,7 +169,9 @@ class Shape:
     def interpolate(self, s: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
         """Centerline x, x' and x'' at arbitrary ``s`` inside the grid, by quintic Hermite
         interpolation of x, x' = d3 and x'' = kappa x d3 (error O(h^6) in x)."""
-        s = np.atleast_1d(np.asarray(s, dtype=float))
+        s = _arclengths("s", s)
+        if not np.all(np.isfinite(s)):
+            raise ParameterError("s must be finite")
         if s.size and (s.min() < self.s[0] or s.max() > self.s[-1]):
             raise ParameterError(f"s must lie in [{self.s[0]:.12g}, {self.s[-1]:.12g}] to interpolate; "
                                  "use Shape.resample or rod_shape for a wider range")
@@ -162,18 +189,27 @@ class Shape:
 def default_half_length(orbit: RodSolution, turns: float = 3.0) -> float:
     """Half-length S of a window [-S, S] that holds the orbit's core (half its ``width``, 0 for
     a helix) plus ``turns`` turns of the asymptotic helix (turn arclength 2 pi/lambda, (37))."""
-    turns = check_real("turns", turns, lo=0.0)
+    _check_orbit(orbit)
+    turns = check_real("turns", turns, lo=0.0, hi=MAX_TURNS, hi_closed=True)
     return orbit.core_half_length + turns * orbit.turn_length
+
+
+def _check_orbit(orbit: object) -> None:
+    if not isinstance(orbit, RodSolution):
+        raise ParameterError(f"orbit must be a RodSolution (a perversion, a HelixOrbit, ...), got "
+                             f"{type(orbit).__name__}")
 
 
 def arclength_grid(orbit: RodSolution, *, half_length: float | None = None, ds: float = 0.05,
                    turns: float = 3.0) -> NDArray:
-    """Uniform grid on [-S, S] with spacing at most ``ds``, S = ``half_length`` or
-    :func:`default_half_length` (core plus ``turns`` helix turns)."""
+    """Uniform grid on [-S, S] with spacing at most ``ds`` (0 < ds <= 10), S = ``half_length`` or
+    :func:`default_half_length` (core plus ``turns`` helix turns); at most :data:`MAX_STEPS` points."""
+    ds = check_real("ds", ds, lo=0.0, hi=10.0, hi_closed=True)
     S = default_half_length(orbit, turns) if half_length is None else check_real("half_length", half_length, lo=0.0)
-    ds = check_real("ds", ds, lo=0.0)
-    n = max(int(math.ceil(2.0 * S / ds)), 1)
-    return np.linspace(-S, S, n + 1)
+    n = max(math.ceil(2.0 * S / ds), 1) if math.isfinite(2.0 * S / ds) else math.inf
+    check_size(f"arclength_grid with half-length {S:.6g} and ds = {ds:.6g}", n + 1, MAX_STEPS,
+               "a larger ds or a shorter half_length")
+    return np.linspace(-S, S, int(n) + 1)
 
 
 def rod_shape(orbit: RodSolution, s: ArrayLike, *, max_step: float = DEFAULT_MAX_STEP, place: bool = True) -> Shape:
@@ -189,7 +225,8 @@ def rod_shape(orbit: RodSolution, s: ArrayLike, *, max_step: float = DEFAULT_MAX
     place : put the line of action of F on the e3 axis as described in the module docstring; with
         False the frame starts at d_i(0) = e_i, x(0) = 0.
     """
-    s = np.atleast_1d(np.asarray(s, dtype=float))
+    _check_orbit(orbit)
+    s = _arclengths("s", s)
     if s.ndim != 1 or s.size == 0:
         raise ParameterError(f"s must be a non-empty 1-D array of arclengths, got shape {s.shape}")
     if not np.all(np.isfinite(s)):
@@ -197,10 +234,14 @@ def rod_shape(orbit: RodSolution, s: ArrayLike, *, max_step: float = DEFAULT_MAX
     if s.size > 1 and not np.all(np.diff(s) > 0):
         raise ParameterError("s must be strictly increasing")
     max_step = check_real("max_step", max_step, lo=0.0, hi=1.0, hi_closed=True)
+    if not isinstance(place, (bool, np.bool_)):
+        raise ParameterError(f"place = {_short(place)} is not a boolean; valid: True or False")
     steps = (max(float(s.max()), 0.0) - min(float(s.min()), 0.0)) / max_step
     if steps > MAX_STEPS:
         raise ParameterError(f"s spans {steps * max_step:.4g} in steps <= {max_step:g}: {steps:.3g} steps; valid: at "
                              f"most {MAX_STEPS:g} (|s| up to ~{0.5 * MAX_STEPS * max_step:.3g}; evaluate() has no limit)")
+    check_size(f"rod_shape of {s.size} arclengths spanning {steps * max_step:.4g} in steps <= {max_step:g}",
+               steps + s.size, MAX_STEPS, "fewer arclengths or a larger max_step")
 
     pos, ipos = _outward_grid(s[s > 0], max_step)
     neg, ineg = _outward_grid(-s[s < 0][::-1], max_step)

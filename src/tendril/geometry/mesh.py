@@ -24,11 +24,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._frozen import immutable
-from .._validate import ParameterError, check_choice, check_real
+from .._validate import ParameterError, check_choice, check_int, check_real, check_size
 from ..model.solution import RodSolution
-from .frame import Shape, arclength_grid, rod_shape
+from .frame import MAX_STEPS, Shape, _arclengths, arclength_grid, default_half_length, rod_shape
 
-__all__ = ["TubeMesh", "tube_mesh", "shape_of"]
+__all__ = ["TubeMesh", "tube_mesh", "shape_of", "MAX_SIDES", "MAX_VERTICES", "MAX_RINGS_PER_LENGTH"]
+
+#: Largest number of vertices of one ring of a tube.
+MAX_SIDES = 1024
+#: Largest number of vertices of one tube mesh (memory: ~0.3 kB a vertex while it is built, measured,
+#: so ~1.5 GB at the cap), and of the points of one .vtp export.
+MAX_VERTICES = 5e6
+#: Largest density of rings (or, for .vtp, points) per unit arclength.
+MAX_RINGS_PER_LENGTH = 1e4
 
 
 @immutable
@@ -58,24 +66,42 @@ def shape_of(source: RodSolution | Shape, *, s: ArrayLike | None = None,
              rings_per_length: float | None = None) -> Shape:
     """The :class:`tendril.frame.Shape` to draw: ``source`` itself if it is a Shape and neither
     ``s`` nor ``rings_per_length`` is given; else ``source`` at the arclengths ``s``, or on a
-    uniform grid with ``rings_per_length`` points per unit length (default 8) over the Shape's
-    range or, for an orbit, over its core plus three helix turns each way."""
+    uniform grid with ``rings_per_length`` points per unit length (default 8, at most
+    :data:`MAX_RINGS_PER_LENGTH`) over the Shape's range or, for an orbit, over its core plus three
+    helix turns each way.  At most :data:`tendril.geometry.frame.MAX_STEPS` points."""
+    return _shape_of(source, s, rings_per_length, 1, MAX_STEPS, "points")
+
+
+def _shape_of(source: RodSolution | Shape, s: ArrayLike | None, rings_per_length: float | None,
+              per_point: int, limit: float, what: str) -> Shape:
+    """:func:`shape_of`, refusing (before any work) a grid whose points times ``per_point`` exceed ``limit``."""
     if s is not None and rings_per_length is not None:
         raise ParameterError("give at most one of s and rings_per_length")
-    if isinstance(source, Shape):
-        if s is not None:
-            return source.resample(s)
-        if rings_per_length is None:
-            return source
-        rpl = check_real("rings_per_length", rings_per_length, lo=0.0)
-        a, b = float(source.s[0]), float(source.s[-1])
-        return source.resample(np.linspace(a, b, max(int(math.ceil((b - a) * rpl)), 1) + 1))
-    if not isinstance(source, RodSolution):
+    if not isinstance(source, (Shape, RodSolution)):
         raise ParameterError(f"source must be a RodSolution or a Shape, got {type(source).__name__}")
-    if s is None:
-        rpl = check_real("rings_per_length", 8.0 if rings_per_length is None else rings_per_length, lo=0.0)
-        s = arclength_grid(source, ds=1.0 / rpl)
-    return rod_shape(source, s)
+    if s is not None:
+        s = _arclengths("s", s)
+        check_size(f"{s.size} arclengths s" + (f" x {per_point} sides" if per_point > 1 else ""),
+                   s.size * per_point, limit, f"fewer {what}")
+        return source.resample(s) if isinstance(source, Shape) else rod_shape(source, s)
+    if isinstance(source, Shape) and rings_per_length is None:
+        check_size(f"a Shape of {source.s.size} points" + (f" x {per_point} sides" if per_point > 1 else ""),
+                   source.s.size * per_point, limit, f"fewer {what}")
+        return source
+    rpl = check_real("rings_per_length", 8.0 if rings_per_length is None else rings_per_length, lo=0.0,
+                     hi=MAX_RINGS_PER_LENGTH, hi_closed=True)
+    if isinstance(source, Shape):
+        a, b = float(source.s[0]), float(source.s[-1])
+    else:
+        S = default_half_length(source)
+        a, b = -S, S
+    n = max(math.ceil((b - a) * rpl), 1) + 1
+    check_size(f"rings_per_length = {rpl:.6g} over an arclength of {b - a:.6g}"
+               + (f" x {per_point} sides" if per_point > 1 else ""), n * per_point, limit,
+               f"fewer {what}: a smaller rings_per_length or a shorter piece")
+    if isinstance(source, Shape):
+        return source.resample(np.linspace(a, b, n))
+    return rod_shape(source, arclength_grid(source, ds=1.0 / rpl))
 
 
 def tube_mesh(source: RodSolution | Shape, diameter: float, *, s: ArrayLike | None = None,
@@ -84,14 +110,16 @@ def tube_mesh(source: RodSolution | Shape, diameter: float, *, s: ArrayLike | No
     """Tube of diameter ``diameter`` around the centerline of ``source``.
 
     ``s`` / ``rings_per_length`` choose the rings (see :func:`shape_of`); ``sides`` vertices per
-    ring (>= 3); ``caps`` closes both ends with flat discs (a watertight solid, e.g. for
-    3-D printing); ``frame`` 'directors' or 'rmf' (see the module docstring).
+    ring (3 to :data:`MAX_SIDES`); ``caps`` closes both ends with flat discs (a watertight solid, e.g. for
+    3-D printing); ``frame`` 'directors' or 'rmf' (see the module docstring).  At most
+    :data:`MAX_VERTICES` vertices (rings x sides), checked before any work.
     """
     D = check_real("diameter", diameter, lo=0.0)
-    if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or sides < 3:
-        raise ParameterError(f"sides = {sides!r} is out of range; valid range: integers >= 3")
+    sides = check_int("sides", sides, lo=3, hi=MAX_SIDES)
+    if not isinstance(caps, (bool, np.bool_)):
+        raise ParameterError(f"caps = {caps!r} is not a boolean; valid: True or False")
     check_choice("frame", frame, ("directors", "rmf"))
-    shape = shape_of(source, s=s, rings_per_length=rings_per_length)
+    shape = _shape_of(source, s, rings_per_length, sides, MAX_VERTICES, "mesh vertices (rings x sides)")
     n = shape.s.size
     if n < 2:
         raise ParameterError(f"a tube needs at least 2 rings, got {n}")

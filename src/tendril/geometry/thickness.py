@@ -34,12 +34,16 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from .._frozen import immutable
-from .._validate import ConvergenceError, ParameterError, check_real
+from .._validate import ConvergenceError, ParameterError, check_int, check_real, check_size
 from ..model.solution import RodSolution
-from .frame import Shape, default_half_length, rod_shape
+from .frame import MAX_STEPS, Shape, default_half_length, rod_shape
 
 __all__ = ["Contact", "Thickness", "SelfIntersection", "double_critical_pairs", "max_diameter",
-           "first_self_intersection"]
+           "first_self_intersection", "MIN_WINDOW"]
+
+#: Shortest arclength window searched (a shorter one has no room for a contact, and its grid steps
+#: are too fine for the interpolant).
+MIN_WINDOW = 1e-6
 
 
 @immutable
@@ -109,8 +113,8 @@ def max_diameter(orbit: RodSolution, s_range: tuple[float, float] | None = None,
     search_factor : double-critical pairs are searched up to ``search_factor`` times the
         curvature bound 2/max kappa (farther pairs cannot be active).
     """
+    search_factor = check_real("search_factor", search_factor, lo=1.0, hi=100.0, lo_closed=True, hi_closed=True)
     shape, lo, hi, ds = _shape_on(orbit, s_range, ds, turns)
-    search_factor = check_real("search_factor", search_factor, lo=1.0, lo_closed=True)
     kappa_max, s_k = _max_curvature(orbit, shape, lo, hi, ds)
     curv_d = 2.0 / kappa_max if kappa_max > 0 else math.inf
     r = search_factor * curv_d if math.isfinite(curv_d) else 2.0 * (hi - lo)
@@ -133,7 +137,7 @@ def first_self_intersection(orbit: RodSolution, s_range: tuple[float, float] | N
     Returns the crossing (double-critical pair at distance <= ``tol``) closest to s = 0 (smallest
     max(|s1|, |s2|)).  ``s_range``, ``ds``, ``turns`` as for :func:`max_diameter`.
     """
-    tol = check_real("tol", tol, lo=0.0)
+    tol = check_real("tol", tol, lo=0.0, hi=1.0, hi_closed=True)
     shape, lo, hi, ds = _shape_on(orbit, s_range, ds, turns)
     hits = [c for c in double_critical_pairs(shape, 4.0 * ds) if c.distance <= tol]
     if not hits:
@@ -155,6 +159,9 @@ def double_critical_pairs(shape: Shape, radius: float, *, max_refine: int = 24) 
     are refined.
     """
     radius = check_real("radius", radius, lo=0.0)
+    max_refine = check_int("max_refine", max_refine, lo=1, hi=10_000)
+    if not isinstance(shape, Shape):
+        raise ParameterError(f"shape must be a tendril Shape (rod_shape(orbit, s)), got {type(shape).__name__}")
     x, s = shape.x, shape.s
     n = s.size
     if n < 5:
@@ -233,17 +240,25 @@ def _refine(shape: Shape, s1: float, s2: float, min_sep: float) -> Contact | Non
 def _shape_on(orbit: RodSolution, s_range: tuple[float, float] | None, ds: float,
               turns: float) -> tuple[Shape, float, float, float]:
     ds = check_real("ds", ds, lo=0.0, hi=1.0, hi_closed=True)
+    if not isinstance(orbit, RodSolution):
+        raise ParameterError(f"orbit must be a RodSolution (a perversion, a HelixOrbit, ...), got {type(orbit).__name__}")
     if s_range is None:
         S = default_half_length(orbit, turns)
         lo, hi = -S, S
     else:
         try:
-            lo, hi = (float(v) for v in s_range)
+            a, b = s_range
         except (TypeError, ValueError):
             raise ParameterError(f"s_range = {s_range!r} must be a pair (s_min, s_max)") from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ParameterError(f"s_range = {s_range!r} must be finite with s_min < s_max")
-    grid = np.linspace(lo, hi, max(int(math.ceil((hi - lo) / ds)), 4) + 1)
+        lo, hi = check_real("s_range[0]", a), check_real("s_range[1]", b)
+        if not hi - lo >= MIN_WINDOW:
+            raise ParameterError(f"s_range = {s_range!r} must have s_max - s_min >= {MIN_WINDOW:g}")
+    # grid points, and the integration steps (at most min(ds, 0.05), outward from s = 0)
+    n = (hi - lo) / ds
+    steps = n + (max(hi, 0.0) - min(lo, 0.0)) / min(ds, 0.05)
+    check_size(f"the window s in [{lo:.6g}, {hi:.6g}] with ds = {ds:.6g}", steps, MAX_STEPS,
+               "a shorter s_range or a larger ds")
+    grid = np.linspace(lo, hi, max(math.ceil(n), 4) + 1)
     return rod_shape(orbit, grid, max_step=min(ds, 0.05)), lo, hi, float(grid[1] - grid[0])
 
 

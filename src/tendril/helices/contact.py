@@ -54,9 +54,9 @@ def _curve(eps: ArrayLike, D: float = 1.0) -> tuple[NDArray, NDArray]:
     x = 2 * math.pi - e
     se = np.sin(e)
     core = 4 * np.sin(0.5 * e) ** 2 + x * se  # 2(1 - cos xi') - xi' sin xi' >= 0
-    den = D * (x + se)  # D (xi' - sin xi')
+    den = x + se  # xi' - sin xi'; divided by D last, so that a huge D does not overflow the product
     sc = np.sqrt(core)
-    return x * sc / den, np.sqrt(x * se) * sc / den  # two roots: x se core would underflow
+    return x * sc / den / D, np.sqrt(x * se) * sc / den / D  # two roots: x se core would underflow
 
 
 def _next_turn_minimum(kappa: float, tau: float) -> float | None:
@@ -65,9 +65,10 @@ def _next_turn_minimum(kappa: float, tau: float) -> float | None:
     None when there is no minimum (the distance then grows monotonically)."""
     if kappa == 0.0:
         return None
-    r = (tau / kappa) ** 2
-    if r >= _RATIO_MAX:
+    q = tau / kappa
+    if q * q >= _RATIO_MAX or not math.isfinite(q):  # (tau/kappa)^2 without an OverflowError
         return None
+    r = q * q
     if r == 0.0:
         return 0.0
     # safeguarded Newton from eps ~ 2 pi r/(1 + r) (sin eps ~ eps): full relative precision even
@@ -93,7 +94,11 @@ def is_admissible(kappa: ArrayLike, tau: ArrayLike, D: float) -> NDArray | bool:
     """True where the helix (kappa, tau) fits a rod of diameter D: kappa <= 2/D (72) and the next
     turn is at least D away (80)-(81).  Vectorised over kappa and tau."""
     D = check_real("D", D, lo=0.0)
-    k, t = np.broadcast_arrays(np.asarray(kappa, float), np.asarray(tau, float))
+    try:
+        k, t = np.broadcast_arrays(np.asarray(kappa, float), np.asarray(tau, float))
+    except (TypeError, ValueError):
+        raise ParameterError(f"kappa = {kappa!r}, tau = {tau!r} are not numbers or arrays of numbers of one shape; "
+                             "valid: kappa >= 0, tau finite") from None
     for name, arr in (("kappa", k), ("tau", t)):
         if not np.all(np.isfinite(arr)) or (name == "kappa" and np.any(arr < 0)):
             bad = arr[~np.isfinite(arr) | ((arr < 0) if name == "kappa" else False)].ravel()[0]
@@ -116,8 +121,9 @@ class OptimalHelix:
 
     @property
     def pitch_over_radius(self) -> float:
-        """2 pi tau/kappa (Maritan et al.: 2.512047...)."""
-        return 2 * math.pi * self.tau / self.kappa
+        """2 pi tau/kappa (Maritan et al.: 2.512047...), from xi' alone (82)-(83): tau/kappa =
+        sqrt(-xi' sin xi')/xi', independent of D (so also where kappa and tau underflow)."""
+        return 2 * math.pi * math.sqrt(-self.xi * math.sin(self.xi)) / self.xi
 
 
 @cache

@@ -19,7 +19,8 @@ from .._validate import ParameterError, check_real
 from ..model.rod import Rod, check_rod
 
 __all__ = ["Helix", "helix_state", "asymptotic_helix", "T_star", "kappa_of_tension",
-           "tension_of_kappa", "spectrum_coefficients", "ellipse_points"]
+           "tension_of_kappa", "spectrum_coefficients", "ellipse_points", "SPECTRA", "SpectrumTransition",
+           "SpectrumRange", "spectrum_transitions", "spectrum_ranges", "require_unstable_manifold"]
 
 
 def helix_state(rod: Rod, kappa: float, tau: float) -> NDArray:
@@ -157,17 +158,28 @@ def _discriminant(rod: Rod, k: float, u: float) -> float:
     return u * _discriminant_factor(rod, k)
 
 
-def _discriminant_factor(rod: Rod, k: float) -> float:
-    """P(k)/(G^2 L^2) of :func:`_discriminant`."""
+def _discriminant_coefficients(rod: Rod) -> tuple[float, float, float, float]:
+    """(c3, c2, c1, c0) of the cubic P(k) = c3 k^3 + c2 k^2 + c1 k + c0 of :func:`_discriminant`
+    (a^2 - 4b = (K - k) P(k)/(G^2 L^2)), factored (SymPy) so that no term cancels:
+
+    c3 = -(G - 1)^2 (G^2 - 8 G L + 16 L),
+    c2 = K (G - 1)(G^3 - 4 G^2 L - G^2 + 4 G L^2 + 22 G L - 8 L^2 - 32 L),
+    c1 = -K^2 L (2 G^2 - 4 G L - 14 G + 9 L + 16),  c0 = K^3 L^2.
+
+    P(0) = K^3 L^2 > 0 and P(K) = 4 G K^3 L (G - 2)(G + L) < 0 for Gamma < 4/3: the spectrum is
+    real just below K^2/Gamma and complex just above T = 0, with one or three sign changes between."""
     K, L, G = rod.K, rod.Lambda, rod.Gamma
-    P = (G**4 * K * k**2 - G**4 * k**3 - 4 * G**3 * K * L * k**2 - 2 * G**3 * K * k**2
-         + 8 * G**3 * L * k**3 + 2 * G**3 * k**3 - 2 * G**2 * K**2 * L * k
-         + 4 * G**2 * K * L**2 * k**2 + 26 * G**2 * K * L * k**2 + G**2 * K * k**2
-         - 32 * G**2 * L * k**3 - G**2 * k**3 + 4 * G * K**2 * L**2 * k + 14 * G * K**2 * L * k
-         - 12 * G * K * L**2 * k**2 - 54 * G * K * L * k**2 + 40 * G * L * k**3 + K**3 * L**2
-         - 9 * K**2 * L**2 * k - 16 * K**2 * L * k + 8 * K * L**2 * k**2 + 32 * K * L * k**2
-         - 16 * L * k**3)
-    return P / (G * G * L * L)
+    g1 = G - 1.0
+    c3 = -g1 * g1 * (G * G - 8 * G * L + 16 * L)
+    c2 = K * g1 * (G**3 - 4 * G * G * L - G * G + 4 * G * L * L + 22 * G * L - 8 * L * L - 32 * L)
+    c1 = -K * K * L * (2 * G * G - 4 * G * L - 14 * G + 9 * L + 16)
+    return c3, c2, c1, K**3 * L * L
+
+
+def _discriminant_factor(rod: Rod, k: float) -> float:
+    """P(k)/(G^2 L^2) of :func:`_discriminant` (Horner on :func:`_discriminant_coefficients`)."""
+    c3, c2, c1, c0 = _discriminant_coefficients(rod)
+    return (((c3 * k + c2) * k + c1) * k + c0) / (rod.Gamma * rod.Gamma * rod.Lambda * rod.Lambda)
 
 
 @immutable
@@ -179,8 +191,11 @@ class Helix:
     and ``moment`` are F and M at s -> +infinity in the director frame, eqs. (56)-(57);
     ``invariants`` = (I1, I2, I3) of (53)-(55).  ``eigenvalues`` are the six eigenvalues of the
     Jacobian at X+- (the same set at both): a double zero and either +-sigma +- i nu
-    (``spectrum`` 'complex', T < T*) or +-rho1, +-rho2 (``spectrum`` 'real', T > T*); ``rates``
-    holds (sigma, nu) or (rho1, rho2) with rho1 <= rho2.  ``curvature_deficit`` is K - kappa,
+    (``spectrum`` 'complex': T < T* at least just below T*), +-rho1, +-rho2 (``spectrum`` 'real':
+    T > T*, and for some rods in a middle range below) or +-i omega1, +-i omega2 (``spectrum``
+    'imaginary': a middle range of thin ribbons, where X+ has no unstable manifold and no perversion
+    exists; see :func:`spectrum_transitions`); ``rates`` holds (sigma, nu), (rho1, rho2) with
+    rho1 <= rho2, or (omega1, omega2) with omega1 <= omega2.  ``curvature_deficit`` is K - kappa,
     computed without cancellation (it is small as T -> 0).
     """
 
@@ -260,13 +275,16 @@ def asymptotic_helix(rod: Rod, tension: float | None = None, *, kappa: float | N
 
 
 def _eigen(rod: Rod, k: float, u: float, v: float) -> tuple[NDArray, str, tuple[float, float]]:
-    """Nonzero eigenvalues at X+- from (a, b) and disc = a^2 - 4b = u P(k) (v = sqrt(u))."""
+    """Nonzero eigenvalues at X+- from (a, b) and disc = a^2 - 4b = u P(k) (v = sqrt(u)), roots
+    m^2 = z of z^2 + a z + b (b > 0 on the ellipse (50) for Gamma < 4/3, ERRATA 9): complex z
+    (disc < 0) gives +-sigma +- i nu, real z < 0 (a < 0) +-rho1, +-rho2, real z > 0 (a > 0)
+    +-i omega1, +-i omega2 (a = 0 forces disc = -4b < 0, so the sign of a is that of both z)."""
     a, b = spectrum_coefficients(rod, k, u)
     P = _discriminant_factor(rod, k)
-    if P < 0.0 or u == 0.0:
+    if P < 0.0:
         # sigma^2 = (sqrt(b) - a/2)/2, nu^2 = (sqrt(b) + a/2)/2; the one that would cancel is
         # formed from sigma nu = sqrt(-disc)/4 = v sqrt(-P)/4 instead (no underflow of u).
-        sb, root_q = math.sqrt(b), 0.25 * v * math.sqrt(max(-P, 0.0))
+        sb, root_q = math.sqrt(b), 0.25 * v * math.sqrt(-P)
         if a >= 0.0:
             nu = math.sqrt(0.5 * (sb + 0.5 * a))
             sigma = root_q / nu
@@ -275,29 +293,142 @@ def _eigen(rod: Rod, k: float, u: float, v: float) -> tuple[NDArray, str, tuple[
             nu = root_q / sigma
         ev = np.array([sigma + 1j * nu, sigma - 1j * nu, -sigma + 1j * nu, -sigma - 1j * nu, 0, 0])
         return ev, "complex", (sigma, nu)
-    zbig = 0.5 * (-a + v * math.sqrt(P))
-    r2, r1 = math.sqrt(zbig), math.sqrt(b / zbig)
-    return np.array([r2, r1, -r1, -r2, 0, 0], dtype=complex), "real", (r1, r2)
+    if a < 0.0:
+        zbig = 0.5 * (-a + v * math.sqrt(P))
+        r2, r1 = math.sqrt(zbig), math.sqrt(b / zbig)
+        return np.array([r2, r1, -r1, -r2, 0, 0], dtype=complex), "real", (r1, r2)
+    # both roots z = m^2 negative: m = +-i omega; the larger |z| without cancellation, the other as b/|z|
+    w2 = math.sqrt(0.5 * (a + v * math.sqrt(P)))
+    w1 = math.sqrt(b) / w2
+    return np.array([1j * w2, 1j * w1, -1j * w1, -1j * w2, 0, 0]), "imaginary", (w1, w2)
+
+
+#: The classes of the four nonzero eigenvalues at X+- (:attr:`Helix.spectrum`).
+SPECTRA = ("real", "complex", "imaginary")
+
+
+@dataclass(frozen=True)
+class SpectrumTransition:
+    """A tension where the nonzero eigenvalues at X+- change class (a root of the discriminant
+    a^2 - 4b of m^4 + a m^2 + b, ERRATA 9): ``tension`` and asymptotic ``curvature`` there, the
+    ``above`` class (for tensions just above) and the ``below`` class (just below)."""
+
+    tension: float
+    curvature: float
+    above: str
+    below: str
+
+
+@dataclass(frozen=True)
+class SpectrumRange:
+    """A range of tensions (``tension`` = (lo, hi)) and curvatures (``curvature`` = (lo, hi)) of the
+    asymptotic helices over which the spectrum at X+- is of one class, ``spectrum``."""
+
+    spectrum: str
+    tension: tuple[float, float]
+    curvature: tuple[float, float]
+
+    @property
+    def has_unstable_manifold(self) -> bool:
+        """Whether X+ has the 2-D unstable manifold a perversion leaves along ('real', 'complex')."""
+        return self.spectrum != "imaginary"
+
+
+def _class_at(rod: Rod, k: float) -> str:
+    u = rod.K - k
+    return _eigen(rod, k, u, math.sqrt(u))[1]
+
+
+def _discriminant_roots(rod: Rod) -> list[float]:
+    """The roots of P (:func:`_discriminant_coefficients`) in (0, K) where P changes sign, increasing:
+    P is split at its critical points into monotone pieces and each sign change is bracketed."""
+    from scipy.optimize import brentq  # not at import time: keeps `import tendril` light
+
+    K = rod.K
+    c3, c2, c1, _ = _discriminant_coefficients(rod)
+    qa, qb, qc = 3.0 * c3, 2.0 * c2, c1  # P'(k) = qa k^2 + qb k + qc
+    crit: list[float] = []
+    if qa == 0.0:
+        if qb != 0.0:
+            crit = [-qc / qb]
+    else:
+        d = qb * qb - 4.0 * qa * qc
+        if d >= 0.0:
+            q = -0.5 * (qb + math.copysign(math.sqrt(d), qb))
+            crit = [q / qa] + ([qc / q] if q != 0.0 else [])
+    pts = [0.0, *sorted(x for x in crit if 0.0 < x < K), K]
+    roots = []
+    for lo, hi in zip(pts[:-1], pts[1:], strict=True):
+        flo, fhi = _discriminant_factor(rod, lo), _discriminant_factor(rod, hi)
+        if flo != 0.0 and fhi != 0.0 and (flo > 0.0) != (fhi > 0.0):
+            roots.append(float(brentq(lambda k: _discriminant_factor(rod, k), lo, hi, xtol=1e-300,
+                                      rtol=8.9e-16, maxiter=400)))
+    return roots
+
+
+def spectrum_transitions(rod: Rod) -> tuple[SpectrumTransition, ...]:
+    """Every tension in (0, K^2/Gamma) where the spectrum at X+- changes class (ERRATA 9), from the
+    highest tension down (increasing asymptotic curvature).
+
+    The discriminant is (K - kappa) P(kappa)/(Gamma^2 Lambda^2) with P a cubic, positive at kappa = 0
+    and negative at kappa = K (:func:`_discriminant_coefficients`), so there are one or three
+    transitions: 'real' just below K^2/Gamma, then 'complex', and for three a middle range that is
+    'real' again or 'imaginary' (thin ribbons, Lambda below about 0.02 with Gamma above about 1.14),
+    then 'complex' down to T = 0.  The first is :func:`T_star`."""
+    check_rod(rod)
+    rod.require_perversion_regime("the spectrum transitions")
+    ks = _discriminant_roots(rod)
+    edges = [0.0, *ks, rod.K]
+    classes = [_class_at(rod, 0.5 * (lo + hi)) for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+    return tuple(SpectrumTransition(tension_of_kappa(rod, k), k, classes[i], classes[i + 1]) for i, k in enumerate(ks))
+
+
+def spectrum_ranges(rod: Rod) -> tuple[SpectrumRange, ...]:
+    """The tension ranges of one spectrum class each (see :func:`spectrum_transitions`), from the
+    highest tension down; together they cover (0, K^2/Gamma)."""
+    tr = spectrum_transitions(rod)
+    Ts = [rod.critical_tension, *[t.tension for t in tr], 0.0]
+    ks = [0.0, *[t.curvature for t in tr], rod.K]
+    classes = [tr[0].above, *[t.below for t in tr]] if tr else [_class_at(rod, 0.5 * rod.K)]
+    return tuple(SpectrumRange(c, (Ts[i + 1], Ts[i]), (ks[i], ks[i + 1])) for i, c in enumerate(classes))
 
 
 def T_star(rod: Rod) -> float:
-    """Tension T* above which the four nonzero eigenvalues at X+- are real (ERRATA 9).
+    """T*: the tension above which (up to K^2/Gamma) the four nonzero eigenvalues at X+- are real
+    (ERRATA 9), the highest of the :func:`spectrum_transitions` (real above, complex below).
 
-    The root kappa* of the discriminant of m^4 + a m^2 + b in (0, K); T* = T(kappa*).
+    The spectrum is complex just below T*, but for some rods (three transitions, thin ribbons) not
+    all the way down to T = 0: it can be real or purely imaginary again in a middle range, which
+    :func:`spectrum_transitions` and :func:`spectrum_ranges` give.  kappa* is the smallest root of
+    the discriminant of m^4 + a m^2 + b in (0, K); T* = T(kappa*) by (52).
     """
     check_rod(rod)
-    from scipy.optimize import brentq  # not at import time: keeps `import tendril` light
-
     rod.require_perversion_regime("T_star")
-    K = rod.K
-    ks = np.linspace(0.0, K, 2001)[1:-1]
-    d = np.array([_discriminant(rod, k, K - k) for k in ks])
-    idx = np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0]
-    if d[0] <= 0.0 or len(idx) == 0:
-        raise ParameterError(f"no real-spectrum range exists for {rod}")
-    i = idx[0]
-    ksr = brentq(lambda k: _discriminant(rod, k, K - k), ks[i], ks[i + 1], xtol=1e-16, rtol=1e-15)
-    return tension_of_kappa(rod, ksr)
+    return spectrum_transitions(rod)[0].tension
+
+
+def unstable_ranges_text(rod: Rod) -> str:
+    """The tension ranges where X+ has an unstable manifold (spectrum 'real' or 'complex'), as text."""
+    spans: list[list[float]] = []
+    for r in spectrum_ranges(rod):  # from the highest tension down: merge neighbouring real and complex ranges
+        if r.has_unstable_manifold:
+            if spans and spans[-1][0] == r.tension[1]:
+                spans[-1][0] = r.tension[0]
+            else:
+                spans.append([r.tension[0], r.tension[1]])
+    return " and ".join(f"({lo:.10g}, {hi:.10g})" for lo, hi in spans)
+
+
+def require_unstable_manifold(rod: Rod, helix: Helix, what: str) -> None:
+    """:class:`ParameterError` if the spectrum of ``helix`` is 'imaginary': X+ then has no unstable
+    manifold, so no connection with exponential tails (a perversion, section 3.2) leaves it."""
+    if helix.spectrum == "imaginary":
+        w1, w2 = helix.rates
+        raise ParameterError(
+            f"tension = {helix.tension:.12g} (kappa = {helix.curvature:.10g}) is out of range for {what}: the four "
+            f"nonzero eigenvalues at X+- are purely imaginary (+-{w1:.6g}i, +-{w2:.6g}i), so X+ has no unstable "
+            f"manifold and no connection with exponential tails exists there; valid range (spectrum real or "
+            f"complex) for {rod}: T in {unstable_ranges_text(rod)}")
 
 
 def ellipse_points(rod: Rod, n: int = 400, *, upper_only: bool = False) -> tuple[NDArray, NDArray]:

@@ -13,9 +13,20 @@ from dataclasses import dataclass, field
 
 from .._validate import ParameterError, check_choice, check_real
 
-__all__ = ["Rod", "Scales", "CrossSection", "check_rod"]
+__all__ = ["Rod", "Scales", "CrossSection", "check_rod", "K_RANGE", "RATIO_RANGE"]
 
 GAMMA_SUPERCRITICAL = 4.0 / 3.0
+
+#: Valid range of K (in the user's length unit): the results scale as F ~ K^2, kappa ~ K and the
+#: first integral I2 = T^2 ~ K^4 (ERRATA 2), which stays a normal double for these K
+#: (with Gamma in RATIO_RANGE, T^2 <= K^4/Gamma^2 <= 1e224, K^4 >= 1e-200).
+K_RANGE = (1e-50, 1e50)
+#: Valid range of the stiffness ratios Lambda = I2/I1 and Gamma = muJ/(EI1) (and of |tau0|/K): the
+#: equations (26)-(31) divide by Lambda and Gamma and the spectrum at the helices (ERRATA 9) holds
+#: Lambda^2 Gamma^4 and 1/(Gamma^2 Lambda^2), which overflow or lose every digit for ratios near
+#: 1e+-300.  1e12 is a ribbon of aspect ratio 1e6 (a 1 um thick, 1 m wide strip), far beyond the
+#: Kirchhoff rod (unshearable, inextensible, thin) that the model is.
+RATIO_RANGE = (1e-12, 1e12)
 
 
 @dataclass(frozen=True)
@@ -125,11 +136,14 @@ class Rod:
 
     Parameters
     ----------
-    K : intrinsic curvature kappa^(u) = (K, 0, tau0), in the user's length unit; K > 0.
-    Lambda : I2/I1, ratio of bending stiffnesses; Lambda > 0 (1 for a circle).
-    Gamma : muJ/(EI1), torsional over bending stiffness; Gamma > 0 (1/(1+sigma) for a circle,
-        ERRATA 3).  The perversion analysis needs Gamma < 4/3 (ERRATA 8).
-    tau0 : intrinsic twist (0 for the paper's perversion; used by the helical spring (66)).
+    K : intrinsic curvature kappa^(u) = (K, 0, tau0), in the user's length unit;
+        1e-50 <= K <= 1e50 (:data:`K_RANGE`).
+    Lambda : I2/I1, ratio of bending stiffnesses; 1e-12 <= Lambda <= 1e12 (:data:`RATIO_RANGE`;
+        1 for a circle, << 1 or >> 1 for a thin ribbon).
+    Gamma : muJ/(EI1), torsional over bending stiffness; 1e-12 <= Gamma <= 1e12 (1/(1+sigma) for a
+        circle, ERRATA 3).  The perversion analysis needs Gamma < 4/3 (ERRATA 8).
+    tau0 : intrinsic twist (0 for the paper's perversion; used by the helical spring (66));
+        |tau0| <= 1e12 K.
     scales : SI scales when built by :meth:`from_material`, else None.
     """
 
@@ -140,10 +154,16 @@ class Rod:
     scales: Scales | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "K", check_real("K", self.K, lo=0.0))
-        object.__setattr__(self, "Lambda", check_real("Lambda", self.Lambda, lo=0.0))
-        object.__setattr__(self, "Gamma", check_real("Gamma", self.Gamma, lo=0.0))
-        object.__setattr__(self, "tau0", check_real("tau0", self.tau0))
+        why = " (stiffness ratios beyond 1e+-12 are outside the thin-rod model and the double range of the "\
+              "spectrum, see tendril.model.rod.RATIO_RANGE)"
+        K = check_real("K", self.K, lo=K_RANGE[0], hi=K_RANGE[1], lo_closed=True, hi_closed=True,
+                       why=" (K^4 must be a normal double, see tendril.model.rod.K_RANGE; choose the length unit)")
+        object.__setattr__(self, "K", K)
+        for name in ("Lambda", "Gamma"):
+            object.__setattr__(self, name, check_real(name, getattr(self, name), lo=RATIO_RANGE[0], hi=RATIO_RANGE[1],
+                                                      lo_closed=True, hi_closed=True, why=why))
+        object.__setattr__(self, "tau0", check_real("tau0", self.tau0, lo=-RATIO_RANGE[1] * K, hi=RATIO_RANGE[1] * K,
+                                                    lo_closed=True, hi_closed=True, why=" (|tau0| <= 1e12 K)"))
 
     @property
     def critical_tension(self) -> float:

@@ -107,13 +107,13 @@ class NormalFormCoefficients:
     psi6_c5: float
 
     def psi(self, mu: ArrayLike) -> NDArray | float:
-        """psi of (102) with ERRATA 20: -(i1 mu + i2 mu^2)/(2 Lambda)."""
-        m = np.asarray(mu, dtype=float)
+        """psi of (102) with ERRATA 20: -(i1 mu + i2 mu^2)/(2 Lambda) (finite mu, else ParameterError)."""
+        m = _finite("mu", mu)
         return _scalar(self.psi_mu * m + self.psi_mu2 * m * m)
 
     def psi6(self, mu: ArrayLike, c5: ArrayLike) -> NDArray | float:
         """psi of (132) with ERRATA 27: (2 mu K/sqrt(Gamma) + mu^2 + c5)/Lambda = (phi^2 - phi_c^2 + c5)/Lambda."""
-        m, c = np.asarray(mu, dtype=float), np.asarray(c5, dtype=float)
+        m, c = _finite("mu", mu), _finite("c5", c5)
         return _scalar(self.psi6_mu * m + self.psi6_mu2 * m * m + self.psi6_c5 * c)
 
     def psi_tilde(self, mu: ArrayLike, c5: ArrayLike = 0.0) -> NDArray | float:
@@ -123,6 +123,17 @@ class NormalFormCoefficients:
 
 def _scalar(a: NDArray) -> NDArray | float:
     return float(a) if np.ndim(a) == 0 else a
+
+
+def _finite(name: str, x: ArrayLike) -> NDArray:
+    """``x`` as a float array of finite numbers, else :class:`ParameterError` naming it."""
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {x!r} is not a number or an array of numbers; valid: finite numbers") from None
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(f"{name} = {a[~np.isfinite(a)].ravel()[0]} is not finite; valid range: any finite number")
+    return a
 
 
 def normal_form_coefficients(rod: Rod) -> NormalFormCoefficients:

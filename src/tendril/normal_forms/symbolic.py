@@ -37,7 +37,7 @@ from sympy import QQ
 from sympy.polys.matrices import DomainMatrix
 from sympy.polys.rings import PolyElement, PolyRing, ring
 
-from .._validate import ParameterError
+from .._validate import check_int
 
 __all__ = [
     "K", "Lambda", "Gamma", "mu", "kirchhoff_rhs", "first_integrals", "reduced_system",
@@ -56,6 +56,12 @@ F1, F2, F3, k1, k2, k3 = STATE = sp.symbols("F1 F2 F3 kappa1 kappa2 kappa3", rea
 I1s, I3s = sp.symbols("I_1 I_3", real=True)
 
 GENERATED_PATH = Path(__file__).with_name("_generated.py")
+
+#: Largest expansion orders: the derivation time grows steeply with the order (measured: section 4
+#: ~3 s at order 4, ~12 s at 5, ~75 s at 6; section 6 ~7 s at 4, ~100 s at 5, over 5 minutes at 6),
+#: so a larger order is refused at once instead of running for hours.
+MAX_ORDER4 = 6
+MAX_ORDER6 = 5
 
 
 def _public(expr: sp.Expr) -> sp.Expr:
@@ -499,8 +505,7 @@ def derive_section4(order: int = 3) -> Section4:
     with y-rich terms eliminated first), and the transform has no monomial free of x = C2 where
     the kernel allows (this reproduces (114); ERRATA 23).
     """
-    if order < 2:
-        raise ParameterError(f"order = {order!r} is out of range; valid: an integer >= 2")
+    order = check_int("order", order, lo=2, hi=MAX_ORDER4, why=" (see MAX_ORDER4: the time grows steeply)")
     g = _g
     _, red = reduced_system(g**2)
     ii = _i_series(order - 1)
@@ -580,8 +585,7 @@ def derive_section6(order: int = 3) -> Section6:
     containing C2 first (its degree-3 part then differs from the printed (125) by an element of
     the kernel of the homological operator, ERRATA 23).
     """
-    if order < 2:
-        raise ParameterError(f"order = {order!r} is out of range; valid: an integer >= 2")
+    order = check_int("order", order, lo=2, hi=MAX_ORDER6, why=" (see MAX_ORDER6: the time grows steeply)")
     g = _g
     phi2 = (K / g + mu) ** 2
     gx = kirchhoff_rhs(g**2).subs(F3, Ft3 + phi2)

@@ -25,12 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
+from scipy.integrate import DOP853, solve_ivp
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
 from .._frozen import immutable
-from .._validate import ConvergenceError, ParameterError, check_choice, check_real
+from .._validate import ConvergenceError, ParameterError, check_choice, check_int, check_real, check_size
 from ..helices.equilibria import asymptotic_helix
 from ..model.kirchhoff import rhs as kirchhoff_rhs
 from ..model.rod import Rod
@@ -45,24 +45,52 @@ __all__ = ["rhs", "m_integrals", "level", "theta", "explicit_orbit", "fixed_poin
 
 SQ2 = math.sqrt(2.0)
 PSI_TILDE_MIN = 1.0 - math.pi**2 / 8.0  # ERRATA 30: the small connection needs psi~ in (this, 0)
+#: Largest time span of one orbit computation (t_max) and of :func:`integrate`'s times.
+MAX_TIME = 1e4
+#: Largest number of steps of :func:`integrate` (~0.2 ms each: ~20 s).
+MAX_INTEGRATE_STEPS = 100_000
+#: :func:`integrate` stops with ConvergenceError when |(x, y, z)| exceeds this: the orbit is unbounded
+#: (the bounded orbits of section 6.3 stay within |x| < 3).
+UNBOUNDED = 1e3
+#: Largest number of points of one orbit, time grid or phase-portrait surface.
+MAX_POINTS = 10_000_000
 CASES = ("no fixed points", "saddle-node", "four fixed points", "C = 0", "two fixed points",
          "heteroclinic", "above heteroclinic")
 
 
+#: |psi~| beyond this is far outside the unfolding of section 6 (and its squares overflow sooner or later).
+PSI_TILDE_BOUND = 1e3
+
+
 def _check_psi(psi_tilde: float) -> float:
-    return check_real("psi_tilde", psi_tilde, hi=0.0, why=" (the helices of section 6.3 need psi~ < 0, i.e. mu < 0)")
+    return check_real("psi_tilde", psi_tilde, lo=-PSI_TILDE_BOUND, hi=0.0, lo_closed=True,
+                      why=" (the helices of section 6.3 need psi~ < 0, i.e. mu < 0)")
+
+
+def _states(name: str, value: ArrayLike) -> NDArray:
+    """``value`` as a float array of shape (..., 3) (NaN allowed), else ParameterError."""
+    try:
+        X = np.asarray(value)
+        if X.dtype.kind not in "iuf":
+            raise TypeError(X.dtype)
+        X = X.astype(float, copy=False)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {value!r} is not an array of real numbers") from None
+    if X.ndim == 0 or X.shape[-1] != 3:
+        raise ParameterError(f"{name} has shape {X.shape}; valid: (..., 3), points (x, y, z)")
+    return X
 
 
 def rhs(state: ArrayLike, psi_tilde: float) -> NDArray:
     """(135)-(137): (y, z, y (psi~ + x^2 - y^2)) for states of shape (..., 3)."""
-    X = np.asarray(state, dtype=float)
+    X = _states("state", state)
     x, y, z = X[..., 0], X[..., 1], X[..., 2]
     return np.stack([y, z, y * (psi_tilde + x * x - y * y)], axis=-1)
 
 
 def m_integrals(state: ArrayLike, psi_tilde: float) -> NDArray:
     """(m1, m2) of (139): the rotation by sqrt2 x of (y^2 - x^2 + 1 - psi~, sqrt2 (z - x)); shape (..., 2)."""
-    X = np.asarray(state, dtype=float)
+    X = _states("state", state)
     x, y, z = X[..., 0], X[..., 1], X[..., 2]
     a, b = y * y - x * x + 1.0 - psi_tilde, SQ2 * (z - x)
     c, s = np.cos(SQ2 * x), np.sin(SQ2 * x)
@@ -71,7 +99,7 @@ def m_integrals(state: ArrayLike, psi_tilde: float) -> NDArray:
 
 def level(state: ArrayLike, psi_tilde: float) -> NDArray:
     """I of (142): -4xz + y^4 + 2z^2 + y^2 [2(1 - psi~) - 2x^2] + x^2 (2 psi~ + x^2)."""
-    X = np.asarray(state, dtype=float)
+    X = _states("state", state)
     x, y, z = X[..., 0], X[..., 1], X[..., 2]
     y2 = y * y
     return -4 * x * z + y2 * y2 + 2 * z * z + y2 * (2 * (1 - psi_tilde) - 2 * x * x) + x * x * (2 * psi_tilde + x * x)
@@ -149,6 +177,7 @@ def classify_level(psi_tilde: float, C: float, *, rtol: float = 1e-10) -> LevelS
     """Which of the cases of section 6.3 S_C is in (psi~ in (1 - pi^2/8, 0), ERRATA 30)."""
     p = _check_psi(psi_tilde)
     C = check_real("C", C)
+    rtol = check_real("rtol", rtol, lo=0.0, hi=0.1, lo_closed=True, hi_closed=True)
     Ct = heteroclinic_level(p)[1] if p > PSI_TILDE_MIN else math.nan  # no connection below (ERRATA 30)
     scale = max(p * p, abs(Ct)) if math.isfinite(Ct) else p * p
     if C < -p * p * (1 + rtol):
@@ -242,6 +271,10 @@ def _next_zero(x0: float, d: int, p: float, m: tuple[float, float], skip: float)
     return brentq(lambda u: float(_Q(np.array(u), p, m)), min(a, b), max(a, b), xtol=1e-15, rtol=1e-15)
 
 
+def _check_t_max(t_max: float) -> float:
+    return check_real("t_max", t_max, lo=0.0, hi=MAX_TIME, hi_closed=True)
+
+
 def _flow(p: float, start: NDArray, t_max: float, stop_y: bool) -> tuple[NDArray, NDArray]:
     def f(_t: float, X: NDArray) -> NDArray:
         return rhs(X, p)
@@ -268,6 +301,9 @@ def orbits_from(psi_tilde: float, x_f: float, *, delta: float = 1e-7, t_max: flo
     point, then reflects.
     """
     p = _check_psi(psi_tilde)
+    x_f = check_real("x_f", x_f, lo=-100.0, hi=100.0, lo_closed=True, hi_closed=True)
+    delta = check_real("delta", delta, lo=0.0, hi=1e-2, hi_closed=True)
+    t_max = _check_t_max(t_max)
     if not x_f * x_f + p > 0:
         raise ParameterError(f"x_f = {x_f:.6g} is not a saddle: x_f^2 + psi~ = {x_f * x_f + p:.3g}; valid: > 0")
     m = _m_at_fixed_point(x_f, p)
@@ -299,6 +335,9 @@ def periodic_orbit(psi_tilde: float, m: tuple[float, float], a: float, b: float,
     lower half follows by the reversibility (x, y, z, t) -> (x, -y, z, -t).
     """
     p = _check_psi(psi_tilde)
+    m = _check_m(m)
+    a, b = check_real("a", a), check_real("b", b)
+    n = check_int("n", n, lo=3, hi=1_000_000)
     if not a < b:
         raise ParameterError(f"a = {a:.6g}, b = {b:.6g}; valid: a < b, two simple zeros of Q")
     c, h = 0.5 * (a + b), 0.5 * (b - a)
@@ -312,6 +351,14 @@ def periodic_orbit(psi_tilde: float, m: tuple[float, float], a: float, b: float,
     C = float(level(up[n // 2], p))
     drift = float(np.max(np.abs(m_integrals(pts, p) - np.array(m))))
     return Zeta3Orbit("periodic", p, C, m, t, pts, (a, b), T, drift)
+
+
+def _check_m(m: tuple[float, float]) -> tuple[float, float]:
+    try:
+        m1, m2 = m
+    except (TypeError, ValueError):
+        raise ParameterError(f"m = {m!r} must be a pair (m1, m2)") from None
+    return check_real("m1", m1), check_real("m2", m2)
 
 
 def _dtdtheta(tt: NDArray, c: float, h: float, a: float, b: float, p: float, m: tuple[float, float]) -> NDArray:
@@ -343,6 +390,8 @@ def heteroclinic_orbit(psi_tilde: float, branch: str = "small", *, delta: float 
     Its partner (y < 0, from x1 to -x1) is its image under (x, y, z, t) -> (x, -y, z, -t).
     """
     x1, Ct = heteroclinic_level(psi_tilde, branch)
+    delta = check_real("delta", delta, lo=0.0, hi=1e-2, hi_closed=True)
+    t_max = _check_t_max(t_max)
     p = float(psi_tilde)
     m = _m_at_fixed_point(-x1, p)
     start = explicit_orbit(np.array([-x1 + delta]), p, *m, sign=1)[0]
@@ -388,6 +437,10 @@ def phase_portrait(psi_tilde: float, C: float, *, n_periodic: int = 8, n_phi: in
     """The orbits of (135)-(137) on S_C: homoclinic orbits from every saddle, the heteroclinic orbit
     at C = C~ (its partner is its reflection y -> -y), and up to ``n_periodic`` periodic orbits
     (bounded components of {Q > 0}, for angles phi of (m1, m2) between the fixed points')."""
+    n_periodic = check_int("n_periodic", n_periodic, lo=0, hi=1000)
+    n_phi = check_int("n_phi", n_phi, lo=2, hi=100_000)
+    n_x = check_int("n_x", n_x, lo=2, hi=100_000)
+    check_size("n_phi x n_x (x 6, the surface)", 6 * n_phi * n_x, MAX_POINTS, "a smaller n_phi or n_x")
     lev = classify_level(psi_tilde, C)
     p = lev.psi_tilde
     r = math.sqrt(max(C + (1 - p) ** 2, 0.0))
@@ -447,18 +500,77 @@ class Trajectory:
 
 
 def integrate(psi_tilde: float, state0: ArrayLike, t: ArrayLike, *, rtol: float = 1e-12) -> Trajectory:
-    """Integrate (135)-(137) from ``state0`` and report the drift of the first integrals (139), (142)."""
-    p = check_real("psi_tilde", psi_tilde)
-    t_arr = np.asarray(t, dtype=float)
-    X0 = np.asarray(state0, dtype=float)
-    sol = solve_ivp(lambda _t, X: rhs(X, p), (t_arr[0], t_arr[-1]), X0, method="DOP853", rtol=rtol,
-                    atol=rtol * 1e-2, t_eval=t_arr)
-    if not sol.success:
-        raise ConvergenceError(f"integration of (135)-(137) failed: {sol.message}")
-    xyz = sol.y.T
+    """Integrate (135)-(137) from ``state0`` (x, y, z) at ``t[0]`` and report the drift of the first
+    integrals (139), (142).
+
+    ``t``: the output times, strictly monotone (increasing or decreasing), finite, spanning at most
+    :data:`MAX_TIME`; ``rtol`` in [1e-13, 1e-3] (DOP853, atol = rtol/100).  An orbit that leaves
+    |(x, y, z)| <= :data:`UNBOUNDED` (most orbits off the bounded level sets do, some only slowly)
+    or needs more than :data:`MAX_INTEGRATE_STEPS` steps raises :class:`ConvergenceError`.
+    """
+    p = check_real("psi_tilde", psi_tilde, lo=-PSI_TILDE_BOUND, hi=PSI_TILDE_BOUND, lo_closed=True, hi_closed=True)
+    rtol = check_real("rtol", rtol, lo=1e-13, hi=1e-3, lo_closed=True, hi_closed=True)
+    X0 = _finite_array("state0", state0)
+    if X0.shape != (3,):
+        raise ParameterError(f"state0 has shape {X0.shape}; valid: (3,), the point (x, y, z)")
+    if not float(np.max(np.abs(X0))) <= UNBOUNDED:
+        raise ParameterError(f"state0 = {X0.tolist()} is out of range; valid: |x|, |y|, |z| <= {UNBOUNDED:g}")
+    t_arr = _finite_array("t", t)
+    if t_arr.ndim != 1 or t_arr.size < 2:
+        raise ParameterError(f"t has shape {t_arr.shape}; valid: a 1-D array of at least 2 times")
+    check_size("t", t_arr.size, MAX_POINTS, "fewer output times")
+    dt = np.diff(t_arr)
+    if not (np.all(dt > 0) or np.all(dt < 0)):
+        raise ParameterError("t must be strictly increasing or strictly decreasing")
+    span = abs(float(t_arr[-1] - t_arr[0]))
+    if not span <= MAX_TIME:
+        raise ParameterError(f"t spans {span:.6g}; valid: at most {MAX_TIME:g}")
+    xyz = _dop853(p, X0, t_arr, rtol)
     m, I0 = m_integrals(X0, p), level(X0, p)
     return Trajectory(t=t_arr, xyz=xyz, m_drift=float(np.max(np.abs(m_integrals(xyz, p) - m))),
                       level_drift=float(np.max(np.abs(level(xyz, p) - I0))))
+
+
+def _finite_array(name: str, value: ArrayLike) -> NDArray:
+    try:
+        a = np.asarray(value)
+        if a.dtype.kind not in "iuf":
+            raise TypeError(a.dtype)
+        a = a.astype(float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {value!r} is not an array of real numbers") from None
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(f"{name} must be finite")
+    return a
+
+
+def _dop853(p: float, X0: NDArray, t: NDArray, rtol: float) -> NDArray:
+    """(135)-(137) from X0 at t[0], evaluated at the monotone times t by each step's dense output;
+    at most MAX_INTEGRATE_STEPS steps, inside |X| <= UNBOUNDED."""
+    solver = DOP853(lambda _t, X: rhs(X, p), float(t[0]), X0, float(t[-1]), rtol=rtol, atol=rtol * 1e-2)
+    sign = 1.0 if t[-1] > t[0] else -1.0
+    out = np.empty((t.size, 3))
+    out[0] = X0
+    k, steps = 1, 0
+    while k < t.size:
+        message = solver.step()
+        if solver.status == "failed":
+            raise ConvergenceError(f"integration of (135)-(137) failed at t = {solver.t:.6g}: {message}")
+        steps += 1
+        if not (np.all(np.isfinite(solver.y)) and float(np.max(np.abs(solver.y))) <= UNBOUNDED):
+            raise ConvergenceError(f"the orbit of (135)-(137) from {X0.tolist()} is unbounded: |(x, y, z)| exceeds "
+                                   f"{UNBOUNDED:g} at t = {solver.t:.6g}; valid: a start on a bounded level set")
+        if steps > MAX_INTEGRATE_STEPS and solver.status == "running":
+            raise ConvergenceError(f"integration of (135)-(137) needed more than {MAX_INTEGRATE_STEPS} steps by "
+                                   f"t = {solver.t:.6g}; try a shorter time span or a larger rtol")
+        dense = solver.dense_output()
+        done = k + int(np.searchsorted(sign * t[k:], sign * solver.t, side="right"))
+        if solver.status == "finished":
+            done = t.size
+        if done > k:
+            out[k:done] = dense(t[k:done]).T
+            k = done
+    return out
 
 
 # ------------------------------------------------------------------------ back to the rod
@@ -471,9 +583,13 @@ def to_physical(rod: Rod, mu: float, t: ArrayLike, xyz: ArrayLike, c5: float = 0
     s = sqrt(beta/alpha) t; then W = C + P(C) (125), (y6, y7) = H2(W) (123), X~ = S Y (ERRATA 24)
     and F3 = F~3 + phi^2 with phi = K/sqrt(Gamma) + mu.  Returns s (n,) and X (n, 6).
     """
+    mu = check_real("mu", mu, hi=0.0)
+    c5 = check_real("c5", c5)
     c = normal_form_coefficients(rod)
     a, b = c.alpha, c.beta
-    P = np.asarray(xyz, dtype=float)
+    P = _finite_array("xyz", xyz)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise ParameterError(f"xyz has shape {P.shape}; valid: (n, 3), points (x, y, z)")
     C = [np.full(P.shape[0], mu), P[:, 0] / math.sqrt(b), math.sqrt(a) * P[:, 1] / b, a * P[:, 2] / b**1.5,
          np.full(P.shape[0], c5)]
     polys = _gen.section6_order3(rod.K, rod.Lambda, rod.Gamma)
@@ -498,6 +614,9 @@ class NormalFormOrbit(RodOrbit):
     """
 
     def __init__(self, rod: Rod, mu: float, orbit: Zeta3Orbit, c5: float = 0.0) -> None:
+        if not isinstance(orbit, Zeta3Orbit):
+            raise ParameterError(f"orbit must be a Zeta3Orbit (orbits_from, periodic_orbit, heteroclinic_orbit), "
+                                 f"got {type(orbit).__name__}")
         if orbit.kind == "unbounded":
             raise ParameterError("orbit.kind = 'unbounded' cannot be mapped to a rod; valid: a bounded orbit")
         self.rod, self.mu, self.orbit, self.c5 = rod, mu, orbit, c5
@@ -519,6 +638,8 @@ def homoclinic_pair(rod: Rod, mu: float, C: float | None = None, c5: float = 0.0
 
     They connect a helix to itself (same handedness, nonzero total twist): not perversions.
     """
+    mu = check_real("mu", mu, hi=0.0, why=" (the perversions' side of the bifurcation)")
+    c5 = check_real("c5", c5)
     c = normal_form_coefficients(rod)
     p = float(c.psi_tilde(mu, c5))
     Ct = heteroclinic_level(p)[1]

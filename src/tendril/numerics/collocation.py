@@ -28,19 +28,21 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import ConvergenceError, Status
+from .._validate import ConvergenceError, Status, check_real
 from ..model.rod import Rod
 from . import kernels as kn
 from .bc import BoundaryConditions, HeteroclinicHalfOrbit
 from .manifold import Subspaces
-from .system import KirchhoffSystem
+from .system import NUMERICAL_ERRORS, KirchhoffSystem
 
 __all__ = ["BVPSolution", "solve_collocation", "collocate", "solve_half_orbit", "collocate_half_orbit",
-           "mesh_step", "MESH_STEP", "FAST_STEP"]
+           "mesh_step", "MESH_STEP", "FAST_STEP", "SAFETY"]
 
 #: Mesh step in units of 1/|lambda| (lambda the slowest unstable eigenvalue of X+): the order-8
 #: scheme then meets 1e-10 with margin (the error estimate refines the mesh if not).
 MESH_STEP = 0.4
+#: The error estimate must be below SAFETY * tol (see :func:`collocate`).
+SAFETY = 0.25
 #: Largest step in units of 1/rho2, the fast real rate near K^2/Gamma: the Gauss stability function
 #: tends to 1 for large h rho, and the discrete fast modes must still grow or decay (|R(20)| = 7).
 FAST_STEP = 20.0
@@ -112,11 +114,20 @@ def solve_collocation(system: KirchhoffSystem, bc: BoundaryConditions, s: NDArra
     S, t = np.empty((N, 6 * m, 6)), np.empty((N, 6 * m))
     history = []
     status = Status.MAX_ITERATIONS
+    # corrections cannot fall below the rounding of the state: ~16 ulp of its largest component
+    floor = 16.0 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(Xs))))
+    target = max(1e-3 * tol, floor)
+    why = ""
     for it in range(1, max_iter + 1):
-        res, pmin = kn.gauss_newton_system(Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
-        rL, BL = bc.left(Y[0])
-        rR, BR = bc.right(Y[-1])
-        dy, cond = kn.bvp_banded_solve(G, c, BL, -rL, BR, -rR)
+        try:
+            res, pmin = kn.gauss_newton_system(Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
+            rL, BL = bc.left(Y[0])
+            rR, BR = bc.right(Y[-1])
+            dy, cond = kn.bvp_banded_solve(G, c, BL, -rL, BR, -rR)
+        except NUMERICAL_ERRORS as e:  # a floating-point failure is a failed Newton step
+            why = f" ({type(e).__name__} in Newton step {it}: {e})"
+            status = Status.DIVERGED
+            break
         step = float(np.max(np.abs(dy)))
         history.append((res, step))
         if pmin == 0.0 or cond == 0.0 or not math.isfinite(step):
@@ -124,9 +135,14 @@ def solve_collocation(system: KirchhoffSystem, bc: BoundaryConditions, s: NDArra
             break
         kn.gauss_update(Y, Kst, dy, S, t)
         # converged when this correction, or the next one predicted from quadratic convergence
-        # (step^3 / previous^2), is below 1e-3 tol
+        # (step^3 / previous^2), is below 1e-3 tol (or the rounding floor, for tol near 1e-13)
         prev = history[-2][1] if len(history) > 1 else 0.0
-        if step <= 1e-3 * tol or (step < 1e-4 * prev and step**3 <= 1e-3 * tol * prev**2):
+        if step <= target or (step < 1e-4 * prev and step**3 <= target * prev**2):
+            return BVPSolution(s, Y, it, res, step, math.nan)
+        # or when the corrections have stopped decreasing at a noise floor below 1e-2 tol: the
+        # equations are met to rounding and the band solve of a long, ill-conditioned orbit turns
+        # that rounding into corrections of this size, which bound the remaining error
+        if it >= 3 and step <= 1e-2 * tol and step > 0.1 * prev and prev <= 1e-2 * tol:
             return BVPSolution(s, Y, it, res, step, math.nan)
         if it >= 4 and step > 0.5 * history[-2][1] and step > 1e-6:
             status = Status.DIVERGED  # not converging (Newton's method should at least halve the step)
@@ -134,18 +150,23 @@ def solve_collocation(system: KirchhoffSystem, bc: BoundaryConditions, s: NDArra
     hist = ", ".join(f"({r:.2g}, {d:.2g})" for r, d in history[-4:])
     error = ConvergenceError(
         f"collocation Newton iteration failed on {N} intervals of [{s[0]:.6g}, {s[-1]:.6g}] after "
-        f"{len(history)} iterations; last (residual, correction) = {hist}. Try a closer initial guess "
+        f"{len(history)} iterations{why}; last (residual, correction) = {hist}. Try a closer initial guess "
         "(continuation from a neighbouring tension) or a finer mesh", status)
     return _fail(error, s, Y, len(history), throw)
 
 
 def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[NDArray], NDArray], *,
               interval: tuple[float, float], step: float, tol: float, max_refine: int = 3,
-              throw: bool = True) -> BVPSolution:
+              safety: float = SAFETY, throw: bool = True) -> BVPSolution:
     """Collocation on a uniform mesh of ``interval`` with spacing about ``step``, with the error
     estimated from the solution on every other node; the mesh is refined (up to ``max_refine``
-    times) until the estimate is below ``tol``.  Raises :class:`ConvergenceError` (or, with
-    ``throw=False``, returns the last solution with status TOLERANCE_NOT_MET) when it cannot be met."""
+    times) until the estimate is below ``safety`` * ``tol`` (:data:`SAFETY`: the estimate assumes
+    the asymptotic h^8 regime, which the coarse mesh need not be in; it fell short of the true error
+    by up to 1.8x at Lambda = 20).  Raises :class:`ConvergenceError` (or, with ``throw=False``,
+    returns the last solution with status TOLERANCE_NOT_MET) when it cannot be met."""
+    safety = check_real("safety", safety, lo=0.0, hi=1.0, hi_closed=True)
+    max_refine = int(check_real("max_refine", max_refine, lo=0, hi=20, lo_closed=True, hi_closed=True))
+    goal = safety * tol
     a, b = interval
     length = b - a
     h = step
@@ -160,13 +181,14 @@ def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[
         if not coarse.ok:
             return coarse
         est = float(np.max(np.abs(coarse.Y - fine.Y[::2]))) / 255.0
-        if est <= tol:
+        if est <= goal:
             return BVPSolution(fine.s, fine.Y, fine.iterations + coarse.iterations, fine.residual,
                                fine.correction, est)
-        h = length / N * min(0.8, 0.9 * (tol / est) ** 0.125)
+        h = length / N * min(0.8, 0.9 * (goal / est) ** 0.125)
         guess = _cubic_hermite(system, fine.s, fine.Y)
     error = ConvergenceError(
-        f"collocation error estimate {est:.3g} above tol = {tol:.3g} after {max_refine} mesh refinements "
+        f"collocation error estimate {est:.3g} above {safety:g} tol = {goal:.3g} (the margin for an estimate "
+        f"that can fall short) after {max_refine} mesh refinements "
         f"(last step {length / N:.3g} on [{a:.6g}, {b:.6g}]); loosen tol or raise max_refine",
         Status.TOLERANCE_NOT_MET)
     return _fail(error, fine.s, fine.Y, fine.iterations, throw)

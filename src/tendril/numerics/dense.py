@@ -13,6 +13,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -96,6 +98,9 @@ class HalfOrbit:
     def __call__(self, u: ArrayLike) -> NDArray:
         """The deviation at ``u`` (all <= 0), shape (n, 6), with full relative precision in the tail."""
         u = np.atleast_1d(np.asarray(u, dtype=float))
+        if not np.all(np.isfinite(u)):
+            bad = u[~np.isfinite(u)].ravel()[0]
+            raise ParameterError(f"u = {bad} is not finite; valid range: u <= 0, finite (the half orbit leaving X+)")
         if np.any(u > 0):
             raise ParameterError("deviation(u) needs u <= 0 (the half orbit leaving X+)")
         out = np.empty((u.size, 6))
@@ -105,6 +110,71 @@ class HalfOrbit:
         if not np.all(core):
             out[~core] = linear_tail(self.sub, self.xi, u[~core] - self.s0)
         return out
+
+    def tail_sup(self, q: int, above: float = -math.inf) -> float:
+        """Supremum over u < s0 of component ``q`` of the linear tail Qu exp(Au (u - s0)) xi: its
+        largest value, or 0 (its limit as u -> -infinity) if it stays below.  Returns -inf without
+        computing when ``above`` >= 1e6 |Y(s0)|, which the tail cannot reach: along it (backwards)
+        the Lyapunov norm |L^T xi| of :class:`tendril.numerics.manifold.Chart` decreases, so there
+        |Y| <= |L^T| |L^-T| |Y(s0)|, and |L^T| |L^-T| stayed below 2.3e3 over 3000 random helices of the
+        whole valid parameter range (stiffness ratios 1e-6 to 1e6, kappa from 1e-8 K).
+
+        In closed form (Au = a I + B with B^2 = d I, as :func:`tendril.numerics.kernels.expm2`):
+        y(t) = e^{at} (p C(t) + q S(t)), p = c.xi, q = c.B xi; for d < 0 the last maximum before t = 0
+        of R e^{at} cos(w t - phi), for d > 0 the one critical point of a sum of two exponentials;
+        sampled and refined where d is too small to tell the two apart."""
+        Y0 = self.core.Y[0]
+        y0 = math.sqrt(float(Y0 @ Y0))
+        if above >= 1e6 * y0:  # the usual overshoot of a perversion
+            return -math.inf
+        A, c, xi = self.sub.Au, self.sub.Qu[q], self.xi
+        a = 0.5 * float(A[0, 0] + A[1, 1])
+        B = A - a * np.eye(2)
+        d = float(B[0, 0] ** 2 + B[0, 1] * B[1, 0])
+        p, qq = float(c @ xi), float(c @ (B @ xi))
+        if d < -1e-10 * a * a:  # y = R e^{at} cos(w t - phi): maxima at w t - phi = atan(a/w) + 2 m pi
+            w = math.sqrt(-d)
+            R, phi = math.hypot(p, qq / w), math.atan2(qq / w, p)
+            th0 = math.atan(a / w)
+            m = math.floor((-phi - th0) / (2 * math.pi))
+            t = (th0 + 2 * m * math.pi + phi) / w
+            best = R * math.exp(a * t) * math.cos(th0)
+        elif d > 1e-10 * a * a:  # y = al e^{l1 t} + be e^{l2 t}, l1 > l2 > 0
+            r = math.sqrt(d)
+            al, be, l1, l2 = 0.5 * (p + qq / r), 0.5 * (p - qq / r), a + r, a - r
+            z = -be * l2 / (al * l1) if al != 0.0 else -1.0
+            best = -math.inf
+            if z > 0.0:
+                t = math.log(z) / (l1 - l2)
+                if t <= 0.0:
+                    best = al * math.exp(l1 * t) + be * math.exp(l2 * t)
+        else:
+            best = self._tail_sup_sampled(c)
+        return max(best, p, 0.0)
+
+    def _tail_sup_sampled(self, c: NDArray) -> float:
+        """max over t <= 0 of c . exp(Au t) xi, sampled on [-40/Re(lambda_slow), 0] (uniformly over the
+        last four periods of the fastest rate, geometrically beyond) and refined at the best sample."""
+        from scipy.optimize import minimize_scalar  # not at import time: keeps `import tendril` light
+
+        A = self.sub.Au
+        ev = np.linalg.eigvals(A)
+        slow, fast = float(np.min(ev.real)), float(np.max(np.abs(ev)))
+        span = 40.0 / slow
+        near = min(span, 8.0 * math.pi / fast)
+        t = np.unique(np.concatenate([np.linspace(-near, 0.0, 257), -np.geomspace(near, max(span, near), 257)]))
+
+        def y(x: NDArray) -> NDArray:
+            return kn.linear_flow(A, self.xi, np.ascontiguousarray(x, dtype=float)) @ c
+
+        v = y(t)
+        i = int(np.argmax(v))
+        best = float(v[i])
+        if 0 < i < t.size - 1:
+            r = minimize_scalar(lambda x: -float(y(np.array([x]))[0]), bounds=(t[i - 1], t[i + 1]), method="bounded",
+                                options={"xatol": 1e-12 * max(1.0, abs(t[i]))})
+            best = max(best, -float(r.fun))
+        return best
 
     def tail_integral(self) -> NDArray:
         """int_{-inf}^{s0} (X - X+) du = Qu Au^{-1} xi: the exact integral of the linear tail."""

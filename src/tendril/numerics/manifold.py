@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from .._frozen import immutable
 from .._validate import ConvergenceError
-from ..helices.equilibria import Helix
+from ..helices.equilibria import Helix, require_unstable_manifold
 from ..model.rod import Rod
 from . import kernels as kn
 from .system import kernel_params
@@ -60,17 +60,33 @@ def fixed_point_subspaces(rod: Rod, helix: Helix) -> Subspaces:
     The orientation of ``Qu`` is fixed by the coordinate axes (first vector along the projection
     of the kappa3 axis, second with positive F2 component) so that it varies smoothly with T.
     """
+    require_unstable_manifold(rod, helix, "the unstable subspace of X+")
     Xs = helix.state
     J = kn.fixed_point_jacobian(Xs, kernel_params(rod))
     thr = 0.5 * helix.rates[0]
     # LAPACK's dgees directly (scipy.linalg.schur with sort= without its checks and workspace query)
     _, nu, _, _, Z, _, info = sla.lapack.dgees(lambda re, im: re > thr, J, sort_t=1, lwork=64)
-    if info != 0 or nu != 2:
-        raise ConvergenceError(f"expected 2 unstable eigenvalues at X+, found {nu} (Schur info {info}, "
-                               f"eigenvalues {np.linalg.eigvals(J)})")
-    Qu, Au, Qc = kn.fixed_point_bases(np.ascontiguousarray(Z[:, :2]), J, helix.curvature, helix.torsion,
-                                      rod.K, rod.Gamma)
+    Q = np.ascontiguousarray(Z[:, :2]) if info == 0 and nu == 2 else _unstable_basis_by_eig(J, thr, helix, info)
+    Qu, Au, Qc = kn.fixed_point_bases(Q, J, helix.curvature, helix.torsion, rod.K, rod.Gamma)
     return Subspaces(Xs=Xs, J=J, Qu=Qu, Au=Au, Qc=Qc)
+
+
+def _unstable_basis_by_eig(J: NDArray, thr: float, helix: Helix, info: int) -> NDArray:
+    """An orthonormal basis of E^u from the (balanced) eigenvectors of J, where the Schur reordering
+    failed (dgees info = 7 or 8: eigenvalues too close to separate, for stiffness ratios near 1e12,
+    whose Jacobian is badly scaled): the real and imaginary parts of the unstable eigenvector of a
+    complex pair, or the two real unstable eigenvectors."""
+    ev, V = np.linalg.eig(J)
+    up = np.nonzero(ev.real > thr)[0]
+    if up.size == 2:
+        B = np.column_stack([V[:, up[0]].real, V[:, up[0]].imag]) if abs(ev[up[0]].imag) > 0 else V[:, up].real
+        Q, R = np.linalg.qr(B)
+        if abs(R[1, 1]) > 1e-8 * abs(R[0, 0]):
+            return np.ascontiguousarray(Q)
+    raise ConvergenceError(
+        f"no basis of the unstable subspace at X+ (T = {helix.tension:.12g}, kappa = {helix.curvature:.6g}): the "
+        f"ordered Schur form failed (LAPACK dgees info {info}) and the eigenvectors give {up.size} unstable "
+        f"directions, not 2 (eigenvalues {ev}); the Jacobian is too badly scaled at these stiffness ratios")
 
 
 def level_set_deviation(rod: Rod, Xs: NDArray, Y: NDArray) -> NDArray:
@@ -131,8 +147,11 @@ class Chart:
         """Label of the orbit through a point Y near X+ (its E^u part): the inverse of :meth:`start`."""
         xi = self.Qu.T @ Y
         a = 0.5 * np.trace(self.Au)
-        t0 = -math.log(float(np.linalg.norm(self.LT @ xi))) / a
-        _, x0, x1 = kn.flow_to_radius(self.Au, self.LT, xi, 1.0, t0)
+        r = float(np.linalg.norm(self.LT @ xi))
+        if not (r > 0.0 and math.isfinite(r)):
+            raise ConvergenceError(f"cannot label the point Y = {np.asarray(Y).tolist()}: its unstable component "
+                                   f"has Lyapunov norm {r:.3g} (it must be positive and finite)")
+        _, x0, x1 = kn.flow_to_radius(self.Au, self.LT, xi, 1.0, -math.log(r) / a)
         z = self.LT @ np.array([x0, x1])
         return math.atan2(z[1], z[0])
 
@@ -143,12 +162,20 @@ def make_chart(sub: Subspaces) -> Chart:
     # Au^T M + M Au = 2 I for symmetric M = [[m1, m2], [m2, m3]]: a 3 x 3 system whose determinant
     # tr(Au) det(Au) is positive (Au anti-stable), by Cramer's rule; then M = L L^T (Cholesky)
     det = (a + d) * (a * d - b * c)
+    if not (det > 0.0 and math.isfinite(det)):
+        raise ConvergenceError(f"the unstable block Au = {sub.Au.tolist()} of X+ is not anti-stable "
+                               f"(tr Au det Au = {det:.3g}): no Lyapunov chart of its unstable manifold")
     m1 = ((a + d) * d - b * c + c * c) / det
     m2 = -(a * c + b * d) / det
     m3 = (a * (a + d) - b * c + b * b) / det
-    l11 = math.sqrt(m1)
+    l11 = math.sqrt(m1) if m1 > 0.0 else math.nan
     l21 = m2 / l11
-    l22 = math.sqrt(m3 - l21 * l21)
+    q = m3 - l21 * l21
+    l22 = math.sqrt(q) if q > 0.0 else math.nan
+    if not (math.isfinite(l11) and math.isfinite(l22)):
+        raise ConvergenceError(f"the Lyapunov matrix of Au = {sub.Au.tolist()} is not positive definite in floating "
+                               f"point (M = [[{m1:.3g}, {m2:.3g}], [{m2:.3g}, {m3:.3g}]]): no chart of its unstable "
+                               "manifold")
     return Chart(sub.Qu, sub.Au, np.array([[l11, l21], [0.0, l22]]),
                  np.array([[1.0 / l11, -l21 / (l11 * l22)], [0.0, 1.0 / l22]]))
 
@@ -163,6 +190,8 @@ def amplification(helix: Helix) -> float:
     if helix.spectrum != "real":
         return 1.0
     delta = float(np.linalg.norm(helix.state - helix.state_minus))
+    if not delta > START_DISTANCE:  # the orbit would start farther from X+ than X- is: nothing is resolved
+        return math.inf
     return math.exp(min(700.0, (helix.rates[1] / helix.rates[0] - 1.0) * math.log(delta / START_DISTANCE)))
 
 

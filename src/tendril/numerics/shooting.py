@@ -38,9 +38,9 @@ from .manifold import (
     level_set_gradient,
     make_chart,
 )
-from .system import kernel_params
+from .system import NUMERICAL_ERRORS, kernel_params
 
-__all__ = ["START_DISTANCE", "Subspaces", "fixed_point_subspaces", "level_set_deviation",
+__all__ = ["NUMERICAL_ERRORS", "START_DISTANCE", "Subspaces", "fixed_point_subspaces", "level_set_deviation",
            "level_set_gradient", "Chart", "make_chart", "Trajectory", "integrate", "Shot", "shoot",
            "solve_label", "find_brackets", "shoot_from_scratch", "amplification"]
 
@@ -84,9 +84,13 @@ def integrate(rod: Rod, Xs: NDArray, W0: NDArray, *, s_max: float, rtol: float, 
     while True:
         S = np.empty(max_nodes)
         Yo = np.empty((max_nodes, 6))
-        st, n, _, W, dW = kn.dop853(np.ascontiguousarray(W0, dtype=float), Xs, kernel_params(rod), n_tangent,
-                                    float(s_max), float(rtol), 1e-300, float(h0), float(h_max), int(idx),
-                                    float(lev), int(direction), int(count), float(y_bound), S, Yo)
+        try:
+            st, n, _, W, dW = kn.dop853(np.ascontiguousarray(W0, dtype=float), Xs, kernel_params(rod), n_tangent,
+                                        float(s_max), float(rtol), 1e-300, float(h0), float(h_max), int(idx),
+                                        float(lev), int(direction), int(count), float(y_bound), S, Yo)
+        except NUMERICAL_ERRORS:  # a failed integration, as for non-finite values
+            W = np.full(len(W0), math.nan)
+            return Trajectory(kn.EVENT_FAILED, np.empty(0), np.empty((0, 6)), W, W.copy())
         if st != kn.EVENT_MAX_STEPS or max_nodes >= 5_000_000:
             break
         max_nodes *= 10
@@ -100,7 +104,8 @@ def integrate(rod: Rod, Xs: NDArray, W0: NDArray, *, s_max: float, rtol: float, 
 @dataclass(frozen=True)
 class Shot:
     """One shot from the orbit ``label``: residual ``G`` = F2 at the crossing of F1 = 0, dG/dlabel
-    ``dG``, the crossing state ``X``, kernel ``status`` and the nodes ``s``, ``Y`` (deviation)."""
+    ``dG``, the crossing state ``X``, kernel ``status`` and the nodes ``s``, ``Y`` (deviation);
+    ``reason`` says why a shot that is not :attr:`ok` failed."""
 
     label: float
     G: float
@@ -109,6 +114,7 @@ class Shot:
     status: int
     s: NDArray
     Y: NDArray
+    reason: str = ""
 
     @property
     def ok(self) -> bool:
@@ -127,13 +133,31 @@ def shoot(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: float, 
     while True:
         S = np.empty(max_nodes)
         Yo = np.empty((max_nodes, 6))
-        st, n, G, dG, _, X = kn.shoot(chart.Qu, chart.Au, chart.LT, chart.LinvT, float(label), START_DISTANCE,
-                                      sub.Xs, kernel_params(rod), sub.Qc, float(rtol), initial_step(sub),
-                                      float(s_max), int(crossing), 1 if derivative else 0, S, Yo)
+        try:
+            st, n, G, dG, _, X = kn.shoot(chart.Qu, chart.Au, chart.LT, chart.LinvT, float(label), START_DISTANCE,
+                                          sub.Xs, kernel_params(rod), sub.Qc, float(rtol), initial_step(sub),
+                                          float(s_max), int(crossing), 1 if derivative else 0, S, Yo)
+        except NUMERICAL_ERRORS as e:
+            return _failed_shot(label, f"{type(e).__name__} in the shot from label {float(label):.12g}: {e}")
         if st != kn.EVENT_MAX_STEPS or max_nodes >= 5_000_000:
             break
         max_nodes *= 10
-    return Shot(float(label), float(G), float(dG), X, int(st), S[:n].copy(), Yo[:n].copy())
+    reason = "" if st == kn.EVENT_FOUND else _SHOT_FAILURES.get(int(st), f"kernel status {st}")
+    if n == 0:
+        reason = "no start point on the unstable manifold (the linear flow or the level-set correction failed)"
+    return Shot(float(label), float(G), float(dG), X, int(st), S[:n].copy(), Yo[:n].copy(), reason)
+
+
+_SHOT_FAILURES = {
+    kn.EVENT_SPAN_END: "no crossing of F1 = 0 before s_max",
+    kn.EVENT_MAX_STEPS: "the integration ran out of steps (5e6 nodes)",
+    kn.EVENT_FAILED: "the integration failed (non-finite values, step-size underflow or |Y| > 1e3)",
+}
+
+
+def _failed_shot(label: float, reason: str) -> Shot:
+    nan = math.nan
+    return Shot(float(label), nan, nan, np.full(6, nan), kn.EVENT_FAILED, np.empty(0), np.empty((0, 6)), reason)
 
 
 def solve_label(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: float, tol: float,
@@ -161,7 +185,7 @@ def solve_label(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: f
         need_derivative = not (math.isfinite(dG) and history and abs(history[-1][1]) <= 1e-6)
         sh = shoot(rod, sub, chart, x, rtol=rtol, crossing=crossing, derivative=need_derivative)
         if not sh.ok:
-            why = "the orbit lost its crossing of F1 = 0"
+            why = f"the orbit lost its crossing of F1 = 0 ({sh.reason or 'F2 is not finite there'})"
             break
         if need_derivative:
             dG = sh.dG

@@ -12,7 +12,13 @@ from numpy.typing import NDArray
 from ..model.rod import Rod
 from . import kernels as kn
 
-__all__ = ["kernel_params", "KirchhoffSystem"]
+__all__ = ["kernel_params", "KirchhoffSystem", "NUMERICAL_ERRORS"]
+
+#: Floating-point exceptions that a shot or a Newton step can raise on extreme data (a division by
+#: an exact zero in a compiled kernel, an overflow in a Python math function, a singular matrix):
+#: the methods turn them into a failed shot or step with the reason, they never escape as such.
+NUMERICAL_ERRORS: tuple[type[BaseException], ...] = (ZeroDivisionError, FloatingPointError, OverflowError,
+                                                      np.linalg.LinAlgError)
 
 
 def kernel_params(rod: Rod) -> NDArray:

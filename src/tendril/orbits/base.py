@@ -8,14 +8,30 @@ from __future__ import annotations
 import functools
 import math
 
+import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import ConvergenceError, ParameterError
 from ..geometry.frame import rod_shape
 from ..geometry.thickness import SelfIntersection, first_self_intersection
 from ..helices.equilibria import Helix
 from ..model.solution import RodSolution, arclength
 
-__all__ = ["RodOrbit", "arclength"]
+__all__ = ["RodOrbit", "arclength", "check_count"]
+
+
+def check_count(name: str, value: object, lo: int, hi: int) -> int:
+    """``value`` as an int if it is an integer (not a bool) with lo <= value <= hi, else
+    :class:`ParameterError` naming it with the valid range."""
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not ok and isinstance(value, (float, np.floating)) and float(value).is_integer():
+        ok = True
+    if not ok:
+        raise ParameterError(f"{name} = {value!r} is not an integer; valid range: {lo} <= {name} <= {hi}")
+    v = int(value)  # type: ignore[call-overload]
+    if not lo <= v <= hi:
+        raise ParameterError(f"{name} = {v} is out of range; valid range: {lo} <= {name} <= {hi}")
+    return v
 
 
 class RodOrbit(RodSolution):
@@ -63,9 +79,18 @@ class RodOrbit(RodSolution):
     def self_intersection(self) -> SelfIntersection | None:
         """Where the centerline passes through itself, a :class:`tendril.geometry.thickness.SelfIntersection`
         (arclengths s1, s2 and the point), searched over the computed core (``s_core``, if the orbit
-        has one) plus two helix turns each side; None if it does not.  Computed on first access."""
+        has one) plus two helix turns each side; None if it does not.  Computed on first access;
+        :class:`ConvergenceError` if that window is longer than the frame integration allows (orbits
+        with cores of ~1e5, towards T = 0)."""
         S = self.s_core + 2.0 * self.turn_length
-        return first_self_intersection(self, (-S, S))
+        try:
+            return first_self_intersection(self, (-S, S))
+        except ParameterError as e:  # the window is the orbit's own, not the caller's: say what failed
+            raise ConvergenceError(
+                f"the self-intersection search was not done: it integrates the centerline over s in [-{S:.6g}, "
+                f"{S:.6g}] (the computed core, s_core = {self.s_core:.6g}, plus two helix turns), and the frame "
+                f"integration refuses that window ({e}); search a shorter window with "
+                "tendril.geometry.thickness.first_self_intersection(orbit, (s1, s2))") from None
 
     @property
     def self_intersecting(self) -> bool:

@@ -56,7 +56,9 @@ Classification (on the whole orbit, both halves):
   d3 . e3 = F3/T exactly: the loops are the intervals with F3 < 0, where the axial coordinate
   z(s) = int F3/T runs backwards.  (Towards T -> 0, where the helix turns are nearly flat rings
   with d3 . e3 = tau/lambda small, the simplest perversion has such arcs too: 4 at kappa = 0.95.)
-* ``max_curvature`` (the tight loops of NUMERICS.md have curvature 1.5-2.1).
+* ``max_curvature``: the supremum of the curvature, the larger of its maximum over the sampled core
+  and the asymptotic kappa approached in the tails (the tight loops of NUMERICS.md have curvature
+  1.5-2.1).
 * ``self_intersection``: where the centerline passes through itself
   (:func:`tendril.rod_contact.first_self_intersection`, computed on first access).
 """
@@ -72,8 +74,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._frozen import immutable
-from .._validate import ConvergenceError, ParameterError, check_choice, check_real
-from ..helices.equilibria import Helix, asymptotic_helix
+from .._validate import ConvergenceError, check_choice, check_real
+from ..helices.equilibria import Helix, asymptotic_helix, require_unstable_manifold
 from ..model.kirchhoff import R1, R2, jacobian, rhs
 from ..model.rod import Rod, check_rod
 from ..model.solution import arclength
@@ -88,7 +90,7 @@ from ..numerics.shooting import (
     level_set_deviation,
     make_chart,
 )
-from .base import RodOrbit
+from .base import RodOrbit, check_count
 from .vocabulary import json_safe, scalar_rows
 
 __all__ = ["KINDS", "Connection", "ConnectionDiagnostics", "Candidate", "ConnectionScan", "find_connections",
@@ -238,7 +240,8 @@ class Connection(RodOrbit):
         self.torsion_reversals = _sign_changes(_frenet_torsion(full, self.rod))
         neg = full[:, 2] < 0.0
         self.loops = int(np.count_nonzero(neg[1:] & ~neg[:-1]) + (1 if neg[0] else 0))
-        self.max_curvature = float(np.max(np.hypot(full[:, 3], full[:, 4])))
+        # the supremum: the sampled core, or the asymptotic curvature approached in the tails
+        self.max_curvature = float(max(np.max(np.hypot(full[:, 3], full[:, 4])), self.helix.curvature))
         # twist excess: Gauss quadrature of kappa3 - tau on the core plus the exact linear tail
         a, b = self._dense.s[:-1], self._dense.s[1:]
         xg, wg = np.polynomial.legendre.leggauss(4)
@@ -379,7 +382,7 @@ class _Search:
             if f_prev is not None and (f_prev > 0) != (f[0] > 0):
                 f[0] = f_prev  # the chunk boundary is not a crossing
             for i in np.nonzero((f[:-1] > 0) != (f[1:] > 0))[0][: n_max - len(out)]:
-                out.append((S[i], S[i + 1], Y[i], Y[i + 1]))
+                out.append((S[i], S[i + 1], Y[i].copy(), Y[i + 1].copy()))  # not views: they would keep Y
             if not tr.spanned:
                 break
             W, s_off, f_prev = tr.W[:6], S[-1], f[-1]
@@ -461,14 +464,12 @@ def scan_connections(rod: Rod, tension: float | None = None, kind: str = "hetero
     """:func:`find_connections` with the record of every candidate (see :class:`ConnectionScan`)."""
     check_rod(rod)
     kind = check_choice("kind", kind, KINDS)
-    N = check_real("max_crossings", max_crossings, lo=1, hi=12, lo_closed=True, hi_closed=True)
-    if N != int(N) or isinstance(max_crossings, bool):
-        raise ParameterError(f"max_crossings = {max_crossings!r} is not an integer; valid range: 1, 2, ..., 12")
-    N = int(N)
-    M = int(check_real("n_labels", n_labels, lo=16, hi=100_000, lo_closed=True, hi_closed=True))
+    N = check_count("max_crossings", max_crossings, 1, 12)
+    M = check_count("n_labels", n_labels, 16, 100_000)
     resolution = check_real("resolution", resolution, lo=1e-12, hi=2 * math.pi / M, lo_closed=True, hi_closed=True)
     tol = check_real("tol", tol, lo=1e-13, hi=1e-6, lo_closed=True, hi_closed=True)
     helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)
+    require_unstable_manifold(rod, helix, "connections leaving X+")
     A = amplification(helix)
     if 3e-14 * A > 0.1 * tol:
         raise ConvergenceError(
@@ -481,7 +482,8 @@ def scan_connections(rod: Rod, tension: float | None = None, kind: str = "hetero
     srch = _Search(rod, helix, kind, rtol=rtol, scan_rtol=1e-9)
     if s_limit is None:
         s_limit = srch.s_tail + 50.0 + 40.0 * N
-    s_limit = check_real("s_limit", s_limit, lo=0.0)
+    s_limit = check_real("s_limit", s_limit, lo=0.0, hi=1e7, hi_closed=True,
+                         why=" (the arclength followed from the start point; beyond 1e7 a scan takes hours)")
     jump_x = JUMP_STATE * float(np.linalg.norm(helix.state - helix.state_minus))
 
     def traces(us: list[float]) -> list[list[tuple[float, NDArray]]]:

@@ -43,13 +43,13 @@ from numpy.typing import ArrayLike, NDArray
 from .._frozen import immutable
 from .._validate import ConvergenceError, check_choice, check_real
 from ..continuation import ContinuationProblem, NaturalSettings, natural
-from ..helices.equilibria import Helix, asymptotic_helix
+from ..helices.equilibria import Helix, asymptotic_helix, require_unstable_manifold
 from ..model.kirchhoff import R1R2, R2, first_integrals
 from ..model.rod import Rod, check_rod
 from ..model.solution import arclength
 from ..numerics.dense import Dense
 from ..numerics.shooting import Trajectory, integrate
-from .base import RodOrbit
+from .base import RodOrbit, check_count
 from .connections import DENSE_STEP
 from .vocabulary import json_safe, scalar_rows
 
@@ -220,7 +220,10 @@ def chain_branch(rod: Rod, tension: float | None = None, *, mu: float | None = N
                  q_max: float | None = None, step: float = 0.1, tol: float = 1e-11) -> ChainBranch:
     """Continue the chains from q_max (default: where the branch is within BRANCH_FLOOR of the
     perversion) down in steps of ``step`` until they shrink to the straight rod."""
+    check_rod(rod)
+    tol = check_real("tol", tol, lo=1e-13, hi=1e-6, lo_closed=True, hi_closed=True)
     helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)
+    require_unstable_manifold(rod, helix, "periodic chains of perversions")
     return _branch(rod, helix, _perversion_centre(rod, helix), q_max, step, tol)
 
 
@@ -244,7 +247,7 @@ def _branch(rod: Rod, helix: Helix, Xh: NDArray, q_max: float | None, step: floa
     q, and the mirror branch (-kappa2) bifurcates there too: a step that lands on either is rejected
     (and halved)."""
     step = check_real("step", step, lo=0.0, hi=1.0, hi_closed=True)
-    q_top = _q_limit(helix) if q_max is None else check_real("q_max", q_max, lo=0.0)
+    q_top = _q_limit(helix) if q_max is None else check_real("q_max", q_max, lo=0.0, hi=1e6, hi_closed=True)
     sh = _Quarter(rod, helix, rtol=1e-12)
     T = helix.tension
     omega2 = (rod.K**2 / rod.Gamma - T) / rod.Lambda
@@ -294,9 +297,10 @@ def periodic_chains(rod: Rod, tension: float | None = None, n: int = 3, *, mu: f
     """
     check_rod(rod)
     fix = check_choice("fix", fix, FIXES)
-    n = int(check_real("n", n, lo=1, hi=50, lo_closed=True, hi_closed=True))
+    n = check_count("n", n, 1, 50)
     tol = check_real("tol", tol, lo=1e-13, hi=1e-6, lo_closed=True, hi_closed=True)
     helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)
+    require_unstable_manifold(rod, helix, "periodic chains of perversions")
     Xh = _perversion_centre(rod, helix)
     br = _branch(rod, helix, Xh, None, 0.1, tol)
     cond = _condition(rod, helix, fix, Xh)
@@ -328,11 +332,12 @@ def periodic_chain(rod: Rod, tension: float | None = None, period: float | None 
     ``fix`` (see :func:`periodic_chains`), or, with ``period`` given, the branch member of that period
     (``fix`` and ``index`` are then ignored; I1 is free)."""
     check_rod(rod)
-    index = int(check_real("index", index, lo=0, hi=49, lo_closed=True, hi_closed=True))
+    index = check_count("index", index, 0, 49)
     if period is None:
         return periodic_chains(rod, tension, index + 1, mu=mu, kappa=kappa, fix=fix, tol=tol)[index]
     tol = check_real("tol", tol, lo=1e-13, hi=1e-6, lo_closed=True, hi_closed=True)
     helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)
+    require_unstable_manifold(rod, helix, "periodic chains of perversions")
     T = helix.tension
     q_end = 0.5 * math.pi / math.sqrt((rod.K**2 / rod.Gamma - T) / rod.Lambda)
     P = check_real("period", period, lo=4.0 * q_end, why=" (the chains start at the straight rod, P = 2 pi/omega)")

@@ -17,6 +17,12 @@ Methods (``method=``):
 * ``"auto"`` (default): shooting where its resolution bound is below tol/100 (everywhere below T*
   and a little above it), collocation elsewhere; if the first choice fails the other is tried, so
   ``auto`` fails only where both do.
+
+Units.  The problem is scale-invariant (ERRATA 2: {lambda^2 F(lambda s), lambda kappa(lambda s)} solves it
+for the intrinsic curvature lambda K), so every orbit is computed for the rod with K = 1 at the tension
+T/K^2 and mapped back (s -> s/K, F -> K^2 F, kappa -> K kappa): success, cost and accuracy do not
+depend on K.  ``tol``, the diagnostics and the state distance of the width are in these scale-free
+units (F/K^2, kappa/K), which are the scaled state itself for the paper's K = 1.
 """
 
 from __future__ import annotations
@@ -25,23 +31,30 @@ import functools
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._frozen import immutable
-from .._validate import ConvergenceError, check_choice, check_real
+from .._validate import ConvergenceError, ParameterError, check_choice, check_real
 from ..continuation import Failure
-from ..helices.equilibria import Helix, T_star, asymptotic_helix, kappa_of_tension
+from ..helices.equilibria import (
+    Helix,
+    SpectrumRange,
+    asymptotic_helix,
+    require_unstable_manifold,
+    spectrum_ranges,
+)
 from ..model.kirchhoff import R1
 from ..model.rod import Rod, check_rod
 from ..model.solution import arclength
 from ..numerics import shooting as _shooting
-from ..numerics.collocation import collocate_half_orbit, mesh_step
+from ..numerics.collocation import SAFETY, collocate_half_orbit, mesh_step
 from ..numerics.dense import HalfOrbit
 from ..numerics.shooting import (
+    NUMERICAL_ERRORS,
     SCRATCH_SCANS,
     Chart,
     Shot,
@@ -57,18 +70,51 @@ from .base import RodOrbit
 from .vocabulary import TABLE_COLUMNS, json_safe, labelled
 
 __all__ = ["Perversion", "PerversionDiagnostics", "solve_perversion", "continue_perversion", "METHODS",
-           "WIDTH_FRACTION"]
+           "WIDTH_FRACTION", "TOL_RANGE", "check_tol"]
 
 METHODS = ("auto", "shooting", "collocation")
 
-#: The width counts the arclength where |X(s) - X+-| exceeds this fraction of |X+ - X-|.
+#: The width counts the arclength where |X(s) - X+-| exceeds this fraction of |X+ - X-|, the state
+#: distance taken in the scale-free units (F/K^2, kappa/K) (module docstring).
 WIDTH_FRACTION = 0.01
+
+#: Valid range of ``tol``: below 1e-13 the orbit is not resolved in double precision (Newton's
+#: corrections and the shooting residual stall at a few 1e-16 times the condition of the problem);
+#: above 1e-4 the linearised tails (start distance 1e-9) and the predictors are no longer the
+#: accuracy-limiting parts, so the result would not be as accurate as claimed.
+TOL_RANGE = (1e-13, 1e-4)
+
+#: Shooting tolerance of an anchor orbit when tol is below it: near T* the shooting residual F2 has
+#: a floor of a few 1e-13 (the unstable pair is nearly real); the anchor then only starts the
+#: continuation, whose members are computed by collocation to tol.
+ANCHOR_TOL = 1e-11
+
+#: Longest linear tail ln(1e-2 |X+ - X-| / 1e-9)/rho1 (in units where K = 1) of a half orbit that
+#: collocation is asked for.  Towards K^2/Gamma rho1 -> 0 and the orbit grows like 1/rho1; the
+#: Newton corrections of the collocation then stagnate at a noise floor (rounding amplified along
+#: the orbit) that grows with its length and passes 1e-2 tol = 1e-12 at a tail of ~4.5e4 (K = 1,
+#: Lambda = 1, Gamma = 0.75: kappa ~ 1.4e-8, 1 - T Gamma/K^2 ~ 1e-8); the continuation there from
+#: the anchor takes a minute before it fails.  Beyond this the solve fails at once.
+MAX_TAIL = 3e4
+
+#: Smallest |X+ - X-| (units K = 1) for which an orbit is computed: 1e3 times the start distance
+#: START_DISTANCE, so that the core (|X - X+| > 1e-3 |X+ - X-|) is separated from the linear tails
+#: (for K = 1, Lambda = 1, Gamma = 0.75 this is kappa < 1e-12 near K^2/Gamma, T < 4e-7 towards 0).
+MIN_DELTA = 1e-6
+
+
+def check_tol(tol: Any) -> float:
+    """``tol`` as a float if 1e-13 <= tol <= 1e-4 (:data:`TOL_RANGE`), else :class:`ParameterError`."""
+    return check_real("tol", tol, lo=TOL_RANGE[0], hi=TOL_RANGE[1], lo_closed=True, hi_closed=True,
+                      why=" (the target accuracy of the orbit in the scale-free state (F/K^2, kappa/K); below "
+                          "1e-13 double precision does not resolve it)")
 
 
 @immutable
 @dataclass(frozen=True)
 class PerversionDiagnostics:
-    """How the orbit was computed and how good it is.
+    """How the orbit was computed and how good it is, in the scale-free units (F/K^2, kappa/K) of
+    ``tol`` (the values of the same orbit for K = 1, module docstring).
 
     ``first_integral_drift``: max over the computed nodes of |I(X) - I(X+)| for (23)-(25);
     ``end_distance``: |X(-s_core) - X+| (= |X(s_core) - X-|), where the linear tails take over;
@@ -95,14 +141,22 @@ class Perversion(RodOrbit):
     deviations ``Y`` = X - X+), evaluated by Hermite interpolation of degree 9 (X and four
     derivatives from the ODE at the nodes) in between, by R1 for s > 0, and beyond |s| = s_core by
     the linear flow on the unstable subspace of X+ (stable subspace of X-) fitted to the core end.
+
+    ``rod`` and ``helix`` are those the half orbit (``sub``, ``s``, ``Y``) was computed for; the
+    solvers compute it for the rod with K = 1 and give the result for the user's rod by
+    :meth:`_rescaled` (module docstring), which maps every output: arclengths by 1/K, forces by K^2,
+    curvatures by K.
     """
 
     def __init__(self, rod: Rod, helix: Helix, sub: Subspaces, s: NDArray, Y: NDArray, *, method: str,
                  iterations: int, time_s: float, tol: float, error_estimate: float = math.nan,
-                 label: float | None = None) -> None:
+                 label: float | None = None, rtol: float | None = None) -> None:
         self.rod = rod
         self._shot_label = label
+        self._shot_rtol = rtol  # the integration tolerance of the shot, when the nodes are a shot's
         self.helix = helix
+        # the computed (unit) orbit and the scale K of this result relative to it
+        self._urod, self._uhelix, self._k = rod, helix, 1.0
         self._sub = sub
         self._half = HalfOrbit(rod, sub, s, Y)
         self._s, self._Y = self._half.core.s, self._half.core.Y
@@ -115,22 +169,41 @@ class Perversion(RodOrbit):
             method=method, iterations=int(iterations), time_s=float(time_s), tol=float(tol),
             error_estimate=float(error_estimate))
 
+    def _rescaled(self, rod: Rod, helix: Helix, time_s: float | None = None) -> Perversion:
+        """This orbit for ``rod`` with the same Lambda, Gamma and K = k K_unit, ``helix`` its asymptotic
+        helix at the tension k^2 T (ERRATA 2): the stored unit orbit is shared, outputs are mapped."""
+        out = object.__new__(Perversion)
+        out.__dict__.update({k: v for k, v in self.__dict__.items() if k in _SHARED})
+        out.rod, out.helix, out._k = rod, helix, rod.K / self._urod.K
+        out.diagnostics = self.diagnostics if time_s is None else replace(self.diagnostics, time_s=float(time_s))
+        return out
+
+    def _to_user(self, Yu: NDArray) -> NDArray:
+        """Deviations of the unit orbit in this rod's units: F by k^2, kappa by k."""
+        k = self._k
+        return Yu if k == 1.0 else Yu * np.array([k * k, k * k, k * k, k, k, k])
+
     # -- basic data -------------------------------------------------------------------------
 
     @property
     def s_core(self) -> float:
         """Half-length of the computed core [-s_core, s_core]; beyond it the tails are linear."""
-        return -float(self._s[0])
+        return -float(self._s[0]) / self._k
 
     @property
     def symmetry_point(self) -> NDArray:
         """X(0) = (0, 0, T, kappa1(0), kappa2(0), 0), on Fix(R1) (ERRATA 31)."""
-        return self.helix.state + self._Y[-1]
+        return self.helix.state + self._to_user(self._Y[-1])
 
     @property
     def nodes(self) -> tuple[NDArray, NDArray]:
         """(s, X) at the computed nodes of the half orbit s in [-s_core, 0]."""
-        return self._s, self.helix.state + self._Y
+        if self._k == 1.0:
+            return self._s, self.helix.state + self._Y
+        s, X = self._s / self._k, self.helix.state + self._to_user(self._Y)
+        s.setflags(write=False)
+        X.setflags(write=False)
+        return s, X
 
     @functools.cached_property
     def _label(self) -> float:
@@ -146,50 +219,93 @@ class Perversion(RodOrbit):
         x = s.ravel()
         out = np.empty((x.size, 6))
         left = x <= 0.0
-        out[left] = self.helix.state + self.deviation(x[left])
-        out[~left] = R1(self.helix.state + self.deviation(-x[~left]))
+        out[left] = self.helix.state + self._deviation(x[left])
+        out[~left] = R1(self.helix.state + self._deviation(-x[~left]))
         return out[0] if s.ndim == 0 else out.reshape(s.shape + (6,))
 
     def deviation(self, u: ArrayLike) -> NDArray:
-        """X(u) - X+ for u <= 0, shape (n, 6), with full relative precision in the tail."""
-        return self._half(u)
+        """X(u) - X+ for u <= 0, shape (n, 6), with full relative precision in the tail
+        (:class:`ParameterError` for u > 0 or not finite)."""
+        return self._deviation(np.atleast_1d(np.asarray(u, dtype=float)))
+
+    def _deviation(self, u: NDArray) -> NDArray:
+        return self._to_user(self._half(u if self._k == 1.0 else self._k * u))
 
     # -- summary quantities -----------------------------------------------------------------
 
     @functools.cached_property
     def _summary(self) -> tuple[float, float, NDArray, NDArray]:
         """(u_cross, top, exact, gauss) of :func:`tendril._kernels.hermite_summary` for the core
-        polynomials (width threshold WIDTH_FRACTION |X+ - X-|; :meth:`tendril.numerics.dense.Dense.summary`)."""
-        thr = WIDTH_FRACTION * float(np.linalg.norm(self.helix.state - self.helix.state_minus))
+        polynomials of the unit orbit (width threshold WIDTH_FRACTION |X+ - X-| in the scale-free
+        units; :meth:`tendril.numerics.dense.Dense.summary`)."""
+        h = self._uhelix
+        thr = WIDTH_FRACTION * float(np.linalg.norm(h.state - h.state_minus))
         return self._half.core.summary(thr)
 
     @property
     def width(self) -> float:
         """Arclength over which |X(s) - X+-| > WIDTH_FRACTION |X+ - X-| (X+ for s < 0, X- for
-        s > 0): the "1 % state-distance measure" of NUMERICS.md; twice the outermost such s (the
-        crossing bracketed on the nodes and interval midpoints, then located on the interpolant)."""
-        return -2.0 * float(self._summary[0])
+        s > 0): the "1 % state-distance measure" of NUMERICS.md, with the state distance in the
+        scale-free units (F/K^2, kappa/K) so that width K does not depend on K (for K = 1 the scaled
+        state itself); twice the outermost such s (the crossing bracketed on the nodes and interval
+        midpoints, then located on the interpolant)."""
+        return -2.0 * float(self._summary[0]) / self._k
 
     @property
     def max_twist_density(self) -> float:
-        """Largest kappa3 along the orbit: the overshoot of the twist density beyond tau."""
-        return float(self.helix.state[5] + self._summary[1])
+        """Supremum of kappa3 along the orbit (the overshoot of the twist density beyond tau where there
+        is one): the largest of the maximum over the core, the supremum over its linear tail and the
+        asymptotic value tau, which is approached but not attained when kappa3 stays below tau (above
+        T*, where the tails are monotone)."""
+        core = float(self._summary[1])
+        top = max(core, self._half.tail_sup(5, above=core), 0.0)
+        return float(self.helix.state[5] + self._k * top)
+
+    @functools.cached_property
+    def max_curvature(self) -> float:
+        """Supremum of the curvature sqrt(kappa1^2 + kappa2^2) along the orbit (6): the largest of its
+        maximum over the core (on the interpolant), over the linear tail, and the asymptotic kappa
+        (approached, not attained, where the curvature stays below it)."""
+        from scipy.optimize import minimize_scalar  # not at import time
+
+        h, core = self._uhelix, self._half.core
+        m = 8
+        u = (core.s[:-1, None] + (core.s[1:] - core.s[:-1])[:, None] * np.arange(m)[None, :] / m).ravel()
+        u = np.append(u, core.s[-1])
+
+        def curv(x: NDArray) -> NDArray:
+            X = h.state + core(x)
+            return np.hypot(X[:, 3], X[:, 4])
+
+        c = curv(u)
+        i = int(np.argmax(c))
+        best = float(c[i])
+        lo, hi = u[max(i - 1, 0)], u[min(i + 1, u.size - 1)]
+        if hi > lo:
+            r = minimize_scalar(lambda x: -float(curv(np.array([x]))[0]), bounds=(lo, hi), method="bounded",
+                                options={"xatol": 1e-10 * max(1.0, abs(lo))})
+            best = max(best, -float(r.fun))
+        # in the tail |Y| <= 1e-9: the curvature is kappa + Y3 to first order (Y4 enters squared, ~1e-18)
+        tail = h.curvature + self._half.tail_sup(3, above=best - h.curvature)
+        return self._k * max(best, tail, h.curvature)
 
     @functools.cached_property
     def _half_integrals(self) -> tuple[NDArray, NDArray]:
-        """(int_{-inf}^0 (X - X+) ds, int_0^inf (X - X-) ds): the left half by exact integration of
-        the interpolating polynomials, the right half, X(s) = R1 X(-s), by Gauss quadrature of them
-        (5 points per interval, exact for them), each plus the exact integral of its linear tail."""
+        """(int_{-inf}^0 (X - X+) ds, int_0^inf (X - X-) ds) of the unit orbit: the left half by exact
+        integration of the interpolating polynomials, the right half, X(s) = R1 X(-s), by Gauss
+        quadrature of them (5 points per interval, exact for them), each plus the exact integral of
+        its linear tail."""
         _, _, exact, gauss = self._summary
         tail = self._half.tail_integral()
-        shift = self.s_core * (R1(self.helix.state) - self.helix.state_minus)  # 0: R1 X+ = X-
+        h = self._uhelix
+        shift = -float(self._s[0]) * (R1(h.state) - h.state_minus)  # 0: R1 X+ = X-
         return exact + tail, R1(gauss + tail) + shift
 
     @property
     def total_twist(self) -> float:
         """Integral of kappa3 over the whole line, net of the helices' +-tau (over any symmetric
         interval beyond the core the helix parts cancel): 0 by the R1 symmetry; computed, not assumed,
-        as the sum of both half-line quadratures."""
+        as the sum of both half-line quadratures (dimensionless: the same for every K)."""
         left, right = self._half_integrals
         return float(left[5] + right[5])
 
@@ -199,7 +315,7 @@ class Perversion(RodOrbit):
         the integral of d3.e3 - tau/lambda = (F3 - F3(X+-))/T over the whole line (e3 = F/|F|,
         so d3.e3 = F3/T; F3 = T tau/lambda on the helices, eq. (51))."""
         left, right = self._half_integrals
-        return float((left[2] + right[2]) / self.tension)
+        return float((left[2] + right[2]) / self._uhelix.tension) / self._k
 
     # -- output ----------------------------------------------------------------------------
 
@@ -245,6 +361,11 @@ class Perversion(RodOrbit):
                 f"method={d.method!r}, drift={d.first_integral_drift:.2g})")
 
 
+#: attributes of a Perversion shared by its rescaled copies (:meth:`Perversion._rescaled`)
+_SHARED = ("_shot_label", "_shot_rtol", "_urod", "_uhelix", "_sub", "_half", "_s", "_Y", "_label", "_summary",
+           "_half_integrals")
+
+
 # --------------------------------------------------------------------------------------------
 # solving
 
@@ -266,16 +387,19 @@ def solve_perversion(rod: Rod, tension: float | None = None, *, mu: float | None
     curvature ``kappa`` (as :func:`tendril.asymptotic_helix`).
 
     ``method``: "auto" (default), "shooting" or "collocation" (see the module docstring).
-    ``tol``: target accuracy of the orbit (absolute, in the scaled state), 1e-13 <= tol <= 1e-4.
+    ``tol``: target accuracy of the orbit (absolute, in the scale-free state (F/K^2, kappa/K), which is
+    the scaled state for K = 1), 1e-13 <= tol <= 1e-4 (:data:`TOL_RANGE`).
 
-    Raises :class:`ParameterError` for T outside (0, K^2/Gamma), Gamma >= 4/3 or tau0 != 0, and
+    Raises :class:`ParameterError` for T outside (0, K^2/Gamma), Gamma >= 4/3 or tau0 != 0, or where
+    the spectrum at the asymptotic helix is 'imaginary' (X+ has no unstable manifold, so no
+    connection with exponential tails exists; the message gives the tensions where one can), and
     :class:`ConvergenceError` (with the numbers and its :class:`tendril.Status`) when the tolerance
     cannot be met; with ``throw=False`` that failure is returned instead, as a
     :class:`tendril.continuation.Failure` (the tension, the Status and the reason).
     """
     check_rod(rod)
     method = check_choice("method", method, METHODS)
-    tol = check_real("tol", tol, lo=1e-13, hi=1e-4, lo_closed=True, hi_closed=True)
+    tol = check_tol(tol)
     helix = asymptotic_helix(rod, tension, kappa=kappa, mu=mu)
     try:
         return continue_perversion(rod, helix, [], method=method, tol=tol)
@@ -291,10 +415,68 @@ def continue_perversion(rod: Rod, helix: Helix, previous: Sequence[tuple[float, 
     (neighbouring solutions along a continuation, most recent last; empty: from scratch).
 
     ``parameter`` is this member's value of the continued parameter (the predictor extrapolates in
-    it); the default is the asymptotic curvature."""
+    it); the default is the asymptotic curvature.  ``method`` and ``tol`` as for
+    :func:`solve_perversion`.  The orbit is computed for the rod with K = 1 (module docstring).
+
+    Raises :class:`ParameterError` where X+ has no unstable manifold (the spectrum at the helix is
+    'imaginary': no connection with exponential tails exists there) and :class:`ConvergenceError`
+    when no orbit meets ``tol``."""
+    check_rod(rod)
+    if not isinstance(helix, Helix):
+        raise ParameterError(f"helix = {helix!r} is not a tendril.Helix; make one with asymptotic_helix(rod, T)")
+    method = check_choice("method", method, METHODS)
+    tol = check_tol(tol)
+    rod.require_perversion_regime("a perversion")
+    require_unstable_manifold(rod, helix, "a perversion")
+    p = helix.curvature if parameter is None else check_real("parameter", parameter)
     t0 = time.perf_counter()
-    p = helix.curvature if parameter is None else parameter
-    sub = fixed_point_subspaces(rod, helix)
+    urod, uhelix = _unit(rod, helix)
+    pv = _continue(urod, uhelix, previous, p, method, tol, t0)
+    return pv if urod is rod else pv._rescaled(rod, helix)
+
+
+@functools.lru_cache(maxsize=32)
+def _unit_rod(rod: Rod) -> Rod:
+    """``rod`` in units where K = 1 (lengths times K, ERRATA 2)."""
+    return Rod(K=1.0, Lambda=rod.Lambda, Gamma=rod.Gamma, tau0=rod.tau0 / rod.K)
+
+
+def _unit(rod: Rod, helix: Helix) -> tuple[Rod, Helix]:
+    """(rod, helix) in units where K = 1: the rod of :func:`_unit_rod` and its helix at the curvature
+    kappa/K where kappa <= K/2, else at the tension T/K^2 (each well conditioned there: kappa near
+    K^2/Gamma, where T loses its digits, T towards T = 0, where kappa does)."""
+    K = rod.K
+    if K == 1.0:
+        return rod, helix
+    urod = _unit_rod(rod)
+    try:
+        if helix.curvature <= 0.5 * K:
+            return urod, asymptotic_helix(urod, kappa=helix.curvature / K)
+        return urod, asymptotic_helix(urod, helix.tension / (K * K))
+    except ParameterError as e:
+        raise ParameterError(f"tension = {helix.tension:.12g} (kappa = {helix.curvature:.12g}) is out of range for "
+                             f"K = {K:.6g}: in units where K = 1 it is T/K^2 = {helix.tension / (K * K):.6g}, "
+                             f"kappa/K = {helix.curvature / K:.6g} ({e})") from None
+
+
+def _continue(rod: Rod, helix: Helix, previous: Sequence[tuple[float, Perversion]], p: float, method: str,
+              tol: float, t0: float) -> Perversion:
+    """:func:`continue_perversion` for a rod with K = 1 (``previous`` are of any K: their unit orbits
+    are used)."""
+    delta = float(np.linalg.norm(helix.state - helix.state_minus))
+    if not delta > MIN_DELTA:
+        raise ConvergenceError(
+            f"no perversion at T = {helix.tension:.12g} (kappa = {helix.curvature:.6g}, units K = 1): the helices X+ "
+            f"and X- are only |X+ - X-| = {delta:.3g} apart, not large against the start distance "
+            f"{_shooting.START_DISTANCE:g} of the computed orbit from X+ (valid: above {MIN_DELTA:g}); the tails' "
+            "linearisation would not be accurate to tol. "
+            + ("Near K^2/Gamma use tendril.approximate_perversion (sections 4-6)" if helix.curvature < 0.5 * rod.K
+               else "Towards T = 0 the core also grows like 1/T: use a larger tension"))
+    try:
+        sub = fixed_point_subspaces(rod, helix)
+    except NUMERICAL_ERRORS as e:
+        raise ConvergenceError(f"no perversion at T = {helix.tension:.12g} (kappa = {helix.curvature:.6g}): the "
+                               f"unstable subspace of X+ could not be formed ({type(e).__name__}: {e})") from None
     order: tuple[str, ...]
     if method == "auto":
         order = ("shooting", "collocation") if _shooting_resolves(helix, tol) else ("collocation", "shooting")
@@ -307,6 +489,8 @@ def continue_perversion(rod: Rod, helix: Helix, previous: Sequence[tuple[float, 
             return _certified(solver(rod, helix, sub, list(previous), p, tol, t0))
         except ConvergenceError as e:
             errors.append(f"{m}: {e}")
+        except NUMERICAL_ERRORS as e:  # a floating-point failure is a failed solve, with its reason
+            errors.append(f"{m}: {type(e).__name__} ({e}) in a shot or a Newton step")
     raise ConvergenceError(f"no perversion at T = {helix.tension:.12g} (kappa = {helix.curvature:.6g}): "
                            + " | ".join(errors))
 
@@ -381,7 +565,7 @@ def _by_shooting(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[fl
             else:
                 return _from_anchor(rod, helix, "shooting", tol, t0)
     return Perversion(rod, helix, sub, shot.s - shot.s[-1], shot.Y, method="shooting", iterations=it,
-                      time_s=time.perf_counter() - t0, tol=tol, label=shot.label)
+                      time_s=time.perf_counter() - t0, tol=tol, label=shot.label, rtol=rtol)
 
 
 def _by_connection_scan(rod: Rod, helix: Helix, sub: Subspaces, chart: Chart, rtol: float,
@@ -438,7 +622,7 @@ def _by_collocation(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple
 
     def guess(s: NDArray) -> NDArray:
         s = np.asarray(s, dtype=float)
-        ys = [pv.deviation(np.minimum(s * omega / _slow_rate(pv.helix), 0.0)) for _, pv in pts]
+        ys = [pv._half(np.minimum(s * omega / _slow_rate(pv._uhelix), 0.0)) for _, pv in pts]
         return _extrapolate(ps, ys, p)
 
     # the core of the last orbit (beyond 1e-3 delta from X+) scaled to this tail rate, plus the
@@ -446,10 +630,11 @@ def _by_collocation(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple
     last = pts[-1][1]
     delta = float(np.linalg.norm(helix.state - helix.state_minus))
     core = -last._s[int(np.argmax(np.linalg.norm(last._Y, axis=1) >= 1e-3 * delta))]
-    length = core * _slow_rate(last.helix) / omega + math.log(1e-2 * delta / _shooting.START_DISTANCE) / omega
+    length = core * _slow_rate(last._uhelix) / omega + math.log(1e-2 * delta / _shooting.START_DISTANCE) / omega
+    step = mesh_step(helix.rates, helix.spectrum) * _mesh_ratio(last, tol)
+    _check_reach(helix)
     for _ in range(3):
-        sol = collocate_half_orbit(rod, sub, guess, length=length, step=mesh_step(helix.rates, helix.spectrum),
-                                   tol=tol)
+        sol = collocate_half_orbit(rod, sub, guess, length=length, step=step, tol=tol)
         norms = np.linalg.norm(sol.Y, axis=1)
         if norms[0] <= _shooting.START_DISTANCE:
             break
@@ -461,30 +646,103 @@ def _by_collocation(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple
                       time_s=time.perf_counter() - t0, tol=tol, error_estimate=sol.error_estimate)
 
 
+def _mesh_ratio(last: Perversion, tol: float) -> float:
+    """Mesh step of a collocation member relative to :func:`mesh_step`, carried over from the last
+    collocation member (and made finer where its error estimate was near SAFETY tol), so that along
+    a family the mesh refinement of :func:`collocate` is not repeated member after member."""
+    d = last.diagnostics
+    if d.method != "collocation" or last._s.size < 3:
+        return 1.0
+    ratio = float(last._s[-1] - last._s[-2]) / mesh_step(last._uhelix.rates, last._uhelix.spectrum)
+    goal = SAFETY * tol
+    if d.error_estimate > 0.5 * goal:
+        ratio *= (0.5 * goal / d.error_estimate) ** 0.125
+    return min(1.0, ratio)
+
+
+def _check_reach(helix: Helix) -> None:
+    """:class:`ConvergenceError` at once when the linear tail of the half orbit at ``helix`` (units
+    K = 1) is longer than :data:`MAX_TAIL` (towards K^2/Gamma, where rho1 -> 0)."""
+    tail = _tail_length(helix)
+    if not tail <= MAX_TAIL:
+        raise ConvergenceError(
+            f"the half orbit at T = {helix.tension:.12g} (kappa = {helix.curvature:.6g}, in units where "
+            f"K = 1) has a linear tail of ~{tail:.3g} (the slow unstable rate is rho1 = {_slow_rate(helix):.3g}), "
+            f"longer than the {MAX_TAIL:g} within which the collocation's Newton corrections stay below the "
+            "rounding noise that grows along the orbit (and shooting cannot resolve it above T*); this close to "
+            "K^2/Gamma use the normal form (tendril.approximate_perversion, sections 4-6), whose error vanishes as "
+            "mu -> 0, or a larger tol")
+
+
+def _tail_length(helix: Helix) -> float:
+    """ln(1e-2 |X+ - X-| / START_DISTANCE) / rho_slow: the linear tail of a half orbit at ``helix``."""
+    delta = float(np.linalg.norm(helix.state - helix.state_minus))
+    return math.log(1e-2 * delta / _shooting.START_DISTANCE) / _slow_rate(helix)
+
+
+def _complex_range_text(rod: Rod, kappa: float) -> str:
+    r = next(r for r in _ranges(rod) if r.curvature[0] <= kappa <= r.curvature[1])
+    return f"T in ({r.tension[0]:.6g}, {r.tension[1]:.6g})"
+
+
 @functools.lru_cache(maxsize=32)
-def _anchor_kappa(rod: Rod) -> float:
-    """Asymptotic curvature where the unstable pair is comfortably complex (1.5 kappa(T*)), from
-    which the perversion is found by shooting without a guess."""
-    return min(0.5 * rod.K, 1.5 * kappa_of_tension(rod, T_star(rod)))
+def _ranges(rod: Rod) -> tuple[SpectrumRange, ...]:
+    return spectrum_ranges(rod)
+
+
+def _anchor_kappa(rod: Rod, kappa: float) -> float:
+    """Asymptotic curvature, in the complex-spectrum range of ``kappa`` or the one next to it, from
+    which the perversion at ``kappa`` is found by shooting without a guess: 1.5 times the range's
+    lower end where that is comfortably inside it (for the paper's rods, complex from T* down to
+    T = 0: 1.5 kappa(T*), at most K/2), else its middle."""
+    ranges = _ranges(rod)
+    i = next((j for j, r in enumerate(ranges) if r.curvature[0] <= kappa <= r.curvature[1]), len(ranges) - 1)
+    if ranges[i].spectrum != "complex":  # a real range: its neighbours are complex (ERRATA 9)
+        near = [j for j in (i - 1, i + 1) if 0 <= j < len(ranges) and ranges[j].spectrum == "complex"]
+        i = min(near, key=lambda j: abs(math.log(kappa / math.sqrt(ranges[j].curvature[0] * ranges[j].curvature[1]))))
+    lo, hi = ranges[i].curvature
+    k = min(0.5 * rod.K, 1.5 * lo)
+    return k if lo < k < hi else 0.5 * (lo + hi)
 
 
 def _from_anchor(rod: Rod, helix: Helix, method: str, tol: float, t0: float) -> Perversion:
     """Continuation in kappa from the anchor (:func:`_anchor_kappa`) to ``helix``: geometric steps,
-    shooting while it resolves the connection, then ``method``; a failed step is halved."""
-    k_a, k_t = _anchor_kappa(rod), helix.curvature
+    shooting while it resolves the connection, then ``method``; a failed step is halved.  Where
+    shooting cannot meet ``tol`` at the anchor (tol < ANCHOR_TOL near T*), the anchor is shot to
+    ANCHOR_TOL and the continuation goes on by collocation."""
+    if method == "collocation" or helix.spectrum == "real":
+        _check_reach(helix)  # before the path, which would take minutes to fail
+    k_a, k_t = _anchor_kappa(rod, helix.curvature), helix.curvature
     ratio = 0.9
     n = max(2, math.ceil(abs(math.log(k_t / k_a)) / -math.log(ratio)))
     path = list(np.geomspace(k_a, k_t, n + 1))[1:]
     h_a = asymptotic_helix(rod, kappa=k_a)
-    anchor = _by_shooting(rod, h_a, fixed_point_subspaces(rod, h_a), [], k_a, tol, t0, anchored=True)
+    tail_a = _tail_length(h_a)
+    if not tail_a <= MAX_TAIL:
+        raise ConvergenceError(
+            f"no anchor within reach for T = {helix.tension:.12g} (kappa = {helix.curvature:.6g}, units K = 1): the "
+            f"nearest tensions with a complex spectrum, where a perversion is found without a guess, lie in "
+            f"{_complex_range_text(rod, k_a)}, and there (kappa = {k_a:.10g}) its tail is ~{tail_a:.3g} long "
+            f"(rate {_slow_rate(h_a):.3g}), beyond the {MAX_TAIL:g} that shooting and the continuation from it "
+            "handle in reasonable time")
+    sub_a = fixed_point_subspaces(rod, h_a)
+    path_method = "auto"
+    try:
+        anchor = _by_shooting(rod, h_a, sub_a, [], k_a, tol, t0, anchored=True)
+    except ConvergenceError:
+        if tol >= ANCHOR_TOL:
+            raise
+        anchor = _by_shooting(rod, h_a, sub_a, [], k_a, ANCHOR_TOL, t0, anchored=True)
+        path_method = "collocation"
     done: list[tuple[float, Perversion]] = [(k_a, anchor)]
     its = anchor.diagnostics.iterations
     while path:
         k = float(path[0])
         final = len(path) == 1
         hk = helix if final else asymptotic_helix(rod, kappa=k)
+        m = (path_method if method == "auto" else method) if final else path_method
         try:
-            pv = continue_perversion(rod, hk, done[-4:], parameter=k, method=method if final else "auto", tol=tol)
+            pv = _continue(rod, hk, done[-4:], k, m, tol, t0)
         except ConvergenceError:
             if not done or abs(math.log(k / done[-1][0])) < 1e-4:
                 raise
@@ -495,4 +753,5 @@ def _from_anchor(rod: Rod, helix: Helix, method: str, tol: float, t0: float) -> 
         path.pop(0)
     d = pv.diagnostics
     return Perversion(rod, helix, pv._sub, pv._s, pv._Y, method=d.method, iterations=its,
-                      time_s=time.perf_counter() - t0, tol=tol, error_estimate=d.error_estimate)
+                      time_s=time.perf_counter() - t0, tol=tol, error_estimate=d.error_estimate,
+                      label=pv._shot_label, rtol=pv._shot_rtol)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ._jit import jit
-from .integrator import EVENT_FOUND, dop853
+from .integrator import EVENT_FAILED, EVENT_FOUND, dop853
 from .system import level_set2
 
 __all__ = ["fixed_point_bases", "expm2", "linear_flow", "flow_to_radius", "manifold_start", "shoot"]
@@ -64,10 +64,11 @@ def fixed_point_bases(Q, J, k, tau, K, G):
                 acc += Qu[i, a] * row
             Au[a, b] = acc
     g = K / k - 1.0 + G
-    dg = -K / (k * k)
     c1 = np.zeros(6)
     c2 = np.zeros(6)
-    c1[0], c1[2], c1[3] = tau * (g + k * dg), dg * tau * tau, 1.0
+    # d/dk of (g k tau, g tau^2) with dg/dk = -K/k^2: g + k dg = G - 1 exactly, and dg tau^2 formed
+    # without k^2 (which underflows for a nearly straight helix, k < 1e-154)
+    c1[0], c1[2], c1[3] = tau * (G - 1.0), -(K / k) * (tau / k) * tau, 1.0
     c2[0], c2[2], c2[5] = g * k, 2.0 * g * tau, 1.0
     return Qu, Au, _orthonormal_pair(c1, c2)
 
@@ -113,24 +114,67 @@ def linear_flow(A, xi, t):
 
 
 @jit
+def _log_radius(Au, LT, xi, t, E):
+    """(ln|L^T x|, |L^T x|^2, |x|^2) at x = exp(Au t) xi; ln|L^T x| = -inf or +inf where |L^T x|^2
+    underflows or overflows."""
+    expm2(Au, t, E)
+    x0 = E[0, 0] * xi[0] + E[0, 1] * xi[1]
+    x1 = E[1, 0] * xi[0] + E[1, 1] * xi[1]
+    z0 = LT[0, 0] * x0 + LT[0, 1] * x1
+    z1 = LT[1, 0] * x0 + LT[1, 1] * x1
+    zz = z0 * z0 + z1 * z1
+    xx = x0 * x0 + x1 * x1
+    if not zz > 0.0:
+        return -math.inf, zz, xx
+    if zz == math.inf or zz != zz:
+        return math.inf, zz, xx
+    return 0.5 * math.log(zz), zz, xx
+
+
+@jit
 def flow_to_radius(Au, LT, xi, radius, t0):
     """Time t with |L^T exp(Au t) xi| = radius for the linear flow xi' = Au xi, whose Lyapunov norm
-    |L^T xi| (M = L L^T, Au^T M + M Au = 2 I) grows monotonically: d ln|L^T xi|/dt = |xi|^2/|L^T xi|^2.
-    Newton's method from t0; returns (t, exp(Au t) xi)."""
+    |L^T xi| (M = L L^T, Au^T M + M Au = 2 I) grows monotonically: f(t) = ln|L^T x(t)| - ln(radius)
+    has f' = |x|^2/|L^T x|^2 >= 1/|L^T|_F^2 > 0.  For a strongly non-normal Au, f' varies by the
+    condition number of M along the flow and plain Newton overshoots (into overflow of exp(Au t));
+    so the root is bracketed first, from f(t0) and that slope bound, and Newton's steps are kept
+    inside the bracket, which every evaluation shrinks (bisection where a step would leave it).
+    Returns (t, exp(Au t) xi); (NaN, NaN, NaN) if xi = 0 or the radius is not positive."""
     E = np.empty((2, 2))
+    if not radius > 0.0 or (xi[0] == 0.0 and xi[1] == 0.0):
+        return math.nan, math.nan, math.nan
+    lr = math.log(radius)
+    slope_min = 1.0 / (LT[0, 0] ** 2 + LT[0, 1] ** 2 + LT[1, 0] ** 2 + LT[1, 1] ** 2)
     t = t0
-    x0 = x1 = 0.0
-    for _ in range(100):
-        expm2(Au, t, E)
-        x0 = E[0, 0] * xi[0] + E[0, 1] * xi[1]
-        x1 = E[1, 0] * xi[0] + E[1, 1] * xi[1]
-        z0 = LT[0, 0] * x0 + LT[0, 1] * x1
-        z1 = LT[1, 0] * x0 + LT[1, 1] * x1
-        zz = z0 * z0 + z1 * z1
-        dt = (math.log(radius) - 0.5 * math.log(zz)) * zz / (x0 * x0 + x1 * x1)
-        t += dt
-        if abs(dt) <= 1e-14 * max(1.0, abs(t)):
+    lz, zz, xx = _log_radius(Au, LT, xi, t, E)
+    f = lz - lr
+    if f != f:
+        return math.nan, math.nan, math.nan
+    if f < 0.0:
+        lo, hi = t, t - f / slope_min
+    else:
+        lo, hi = t - f / slope_min, t
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return math.nan, math.nan, math.nan
+    for _ in range(200):
+        if f == 0.0:
             break
+        if f < 0.0:
+            lo = max(lo, t)
+        else:
+            hi = min(hi, t)
+        dt = math.nan
+        if math.isfinite(f) and xx > 0.0 and math.isfinite(zz) and math.isfinite(xx):
+            dt = (lr - lz) * zz / xx  # the Newton step -f/f'
+        tn = t + dt
+        if not (lo <= tn <= hi):
+            tn = 0.5 * (lo + hi)
+            dt = tn - t
+        t = tn
+        if abs(dt) <= 1e-14 * max(1.0, abs(t)) or hi - lo <= 1e-15 * max(1.0, abs(t)):
+            break
+        lz, zz, xx = _log_radius(Au, LT, xi, t, E)
+        f = lz - lr
     expm2(Au, t, E)
     return t, E[0, 0] * xi[0] + E[0, 1] * xi[1], E[1, 0] * xi[0] + E[1, 1] * xi[1]
 
@@ -163,6 +207,10 @@ def manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0):
     c0 = 0.0
     c1 = 0.0
     Yc = np.empty(6)
+    if t != t:
+        for i in range(12):
+            W0[i] = math.nan
+        return
     for _ in range(5):
         for i in range(6):
             Yc[i] = Y[i] + Qc[i, 0] * c0 + Qc[i, 1] * c1
@@ -174,6 +222,10 @@ def manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0):
             m10 += Gr[1, i] * Qc[i, 0]
             m11 += Gr[1, i] * Qc[i, 1]
         det = m00 * m11 - m01 * m10
+        if det == 0.0 or det != det:  # the centre directions do not move the level set: no start point
+            for i in range(12):
+                W0[i] = math.nan
+            return
         dc0 = (-r[0] * m11 + r[1] * m01) / det
         dc1 = (-r[1] * m00 + r[0] * m10) / det
         c0 += dc0
@@ -194,6 +246,8 @@ def manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0):
         g0 += Gr[0, i] * dY[i]
         g1 += Gr[1, i] * dY[i]
     det = m00 * m11 - m01 * m10
+    if det == 0.0:
+        det = math.nan
     dd0 = (-g0 * m11 + g1 * m01) / det
     dd1 = (-g1 * m00 + g0 * m10) / det
     for i in range(6):
@@ -209,12 +263,19 @@ def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, s_max, crossing, n
     With s*(label) fixed by F1(s*) = 0: dG/dlabel = Z2 - F2' Z1 / F1' (Z = dY/dlabel)."""
     W0 = np.empty(12)
     manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0)
+    X = np.empty(6)
+    for i in range(6):
+        if not math.isfinite(W0[i]):  # no start point (see manifold_start): a failed shot
+            for j in range(6):
+                X[j] = math.nan
+            S_out[0] = 0.0
+            return EVENT_FAILED, 0, math.nan, math.nan, 0.0, X
     st, n, s, W, dW = dop853(W0[: 6 * (1 + nv)], Xs, p, nv, s_max, rtol, 1e-300, h0, 1.0, 0, 0.0, -1,
                              crossing, 1e3, S_out, Y_out)
-    X = np.empty(6)
     for i in range(6):
         X[i] = Xs[i] + W[i]
     if st != EVENT_FOUND:
         return st, n, math.nan, math.nan, s, X
-    dG = W[7] - dW[1] * W[6] / dW[0] if nv > 0 else math.nan
+    # a tangential crossing (F1' = 0) has no derivative of the crossing time: NaN, a failed Newton step
+    dG = W[7] - dW[1] * W[6] / dW[0] if nv > 0 and dW[0] != 0.0 else math.nan
     return st, n, W[1], dG, s, X
