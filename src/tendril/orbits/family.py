@@ -141,7 +141,7 @@ class Family:
             if ext == ".csv":
                 tmp.write_text(self.to_csv_text())
             else:
-                tmp.write_text(json.dumps(self.to_dict(), indent=1))
+                tmp.write_text(json.dumps(self.to_dict(), indent=1, allow_nan=False))
         return ext[1:]
 
 
