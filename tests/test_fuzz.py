@@ -251,12 +251,11 @@ def test_cli_every_command_refuses_unknown_input(command, v, where):
 
 
 @pytest.mark.timeout(60)
-@pytest.mark.xfail(reason="found by this sweep in tendril.helices.contact, outside the files of this change "
-                          "(reported): OverflowError in _next_turn_minimum for kappa < 1e-154, ValueError from "
-                          "is_admissible for text, ZeroDivisionError in self_contact_limit for D = 1e308",
-                   strict=False)
 @pytest.mark.parametrize("case", ["is_admissible(1e-200)", "is_admissible('')", "contact --diameter 1e308"])
-def test_known_bugs_elsewhere(case):
+def test_found_by_this_sweep_in_contact(case):
+    """Found by this sweep, now fixed in tendril.helices.contact: an OverflowError in
+    _next_turn_minimum for kappa < 1e-154, a ValueError from is_admissible for text, a
+    ZeroDivisionError in self_contact_limit for D = 1e308."""
     if case.startswith("contact"):
         cli_ok(case.split())
     else:
