@@ -263,7 +263,8 @@ sweep("family", {grid!r}, n=20, scheduler="serial", chunks=1, store={store!r}, p
 
 def _done(store: Path) -> set[str]:
     d = store / ".tendril-done"
-    return set(os.listdir(d)) - {"zarr.json"} if d.exists() else set()
+    # block keys only: a killed writer may leave a hidden temporary of a flag behind
+    return {k for k in os.listdir(d) if not k.startswith(".")} - {"zarr.json"} if d.exists() else set()
 
 
 def _chunk_files(store: Path) -> dict[Path, tuple[int, bytes]]:
@@ -412,3 +413,18 @@ def test_phase_diagrams(family_serial, helix_ds):
         plot_map(family_serial, "status")
     with pytest.raises(ParameterError, match="kind 'family'"):
         plot_family_map(helix_ds)
+
+
+def test_a_hidden_temporary_in_the_done_flags_is_not_a_flag(tmp_path):
+    """A writer killed while it wrote a done flag leaves its temporary (a hidden name) behind: it must
+    not count as a finished block, and the resume recomputes that block."""
+    store = tmp_path / "t.zarr"
+    sweep("family", FAMILY_GRID, n=20, scheduler="serial", chunks=1, store=store, progress=False)
+    flags = store / ".tendril-done"
+    os.remove(flags / "0.0")
+    (flags / ".0.0.deadbeef.0").write_text("")
+    with pytest.raises(ParameterError, match="incomplete: 5 of 6 chunks"):
+        open_sweep(store)
+    sweep("family", FAMILY_GRID, n=20, scheduler="serial", chunks=1, store=store, progress=False)
+    assert _done(store) == {f"{i}.{j}" for i in range(2) for j in range(3)}
+    open_sweep(store)

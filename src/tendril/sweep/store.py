@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import secrets
 import shutil
 from collections.abc import Mapping
@@ -36,12 +37,15 @@ from .kinds import get_kind
 __all__ = ["DONE_DIR", "inspect_store", "ZarrTarget", "MemoryTarget", "open_sweep", "read_manifest"]
 
 DONE_DIR = ".tendril-done"
+_BLOCK_KEY = re.compile(r"\d+(\.\d+)*")
 _DONE_TEXT = ("done flags of tendril.sweep: an empty file per block of the store, named by its index in the "
               "chunk grid, written after the block's chunks")
 
 
 def _done_keys(path: Path) -> set[str]:
-    return set(os.listdir(path / DONE_DIR)) - {"zarr.json"}
+    """The block keys ("i.j...") with a done flag; a temporary left by a process killed while it
+    wrote a flag (a hidden name) is not a flag."""
+    return {k for k in os.listdir(path / DONE_DIR) if _BLOCK_KEY.fullmatch(k)}
 
 
 def read_manifest(path: Path) -> dict[str, Any]:
