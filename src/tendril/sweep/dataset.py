@@ -101,7 +101,8 @@ QUANTITIES: dict[str, tuple[str, str]] = {
     "rate1": ("K", "sigma (spectrum 'complex': eigenvalues +-sigma +- i nu) or rho1 (spectrum 'real': "
               "+-rho1, +-rho2, rho1 <= rho2) at X+-"),
     "rate2": ("K", "nu (spectrum 'complex') or rho2 (spectrum 'real') at X+-"),
-    "spectrum": ("", "'complex' (T < T*: oscillatory tails) or 'real' (T > T*) eigenvalues at X+- (ERRATA 9)"),
+    "spectrum": ("", "'complex' (T < T*: oscillatory tails), 'real' (T > T*) or 'imaginary' (thin ribbons with "
+                 "large Gamma: no exponential tails) eigenvalues at X+- (ERRATA 9)"),
     # T* and the critical diameter, per rod
     "T_star": ("EI1 K^2", "T*: tension above which the nonzero eigenvalues at X+- are real (ERRATA 9)"),
     "T_star_over_Tc": ("1", "T*/Tc with Tc = K^2/Gamma, the tension at which the straight rod loses stability"),
