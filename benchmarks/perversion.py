@@ -1,33 +1,48 @@
-"""Speed and memory of the perversion solver (issue 3, "Speed and memory"); not a test.
+"""Speed and memory of the perversion solver (issues 3 and 10); not a test.
 
-Prints, from one run (medians after warm-up, K = 1, Lambda = 1, Gamma = 0.75):
+Prints, from one run, every row of issue 10's table (K = 1, Lambda = 1, Gamma = 0.75, tol = 1e-10;
+CPU-time medians after warm-up for the in-process rows, wall time of fresh processes for start-up),
+each with its ratio to the in-process baseline where that can run and to the cost floor measured in
+the same run:
 
-* one perversion from scratch at tol = 1e-10 (mu = -0.1, the paper's Fig. 20);
-* the 200-member family, asymptotic curvature 0.02 K .. 0.98 K;
-* the same two with a plain baseline: scipy ``solve_ivp`` (DOP853, rtol 1e-12) with a Python
-  right-hand side, the start (146) X+ + eps (Re v cos theta + Im v sin theta) with eps = 1e-6, and
-  ``brentq`` on theta for F2 = 0 at the first downward crossing of F1 = 0 (for the family a bracket
-  around the previous member's theta; above T*, where v is real, theta rotates between the two real
-  unstable eigenvectors);
-* peak memory of the family with dense members (tracemalloc);
-* the first-call cost of the compiled kernels, compiling into an empty numba cache and loading
-  from the cache, each in a fresh process.
+* the floor of a solve from scratch is one compiled pass over its half orbit (``kernels.shoot`` at
+  the orbit's label, timed here) times the passes the orbit needs: a 12-label scan (13 passes at the
+  scan tolerance, no tangent) and 3 Newton passes at the final tolerance with the tangent;
+* the floor of the family is 2 such Newton passes per member (a predicted label is shot once and
+  confirmed once), with the pass of the mu = -0.1 orbit;
+* the floor of a collocation solve is one collocation of the converged orbit from itself (its Newton
+  passes on the final mesh and the error estimate);
+* the baseline is a plain SciPy shooter: ``solve_ivp`` (DOP853, rtol 1e-12) with a Python right-hand
+  side, the start (146) X+ + eps (Re v cos theta + Im v sin theta) with eps = 1e-6, and ``brentq``
+  on theta for F2 = 0 at the first downward crossing of F1 = 0 (for the family a bracket around the
+  previous member's theta); it cannot reach the long orbits towards T = 0 or the collocation range;
+* start-up: a copy of the installed package without its ``__pycache__`` and an empty
+  ``NUMBA_CACHE_DIR``, one fresh process compiling (first shooting, then collocation solve), then
+  three loading from that cache;
+* memory: what a ``dense=False`` family keeps per member after it is built (tracemalloc), and the
+  peak of a family with 200 dense members.
 
-Usage: ``.venv/bin/python benchmarks/perversion.py [--baseline-every K]`` (the family baseline
-solves every K-th member and scales the time by K; default 1, all members).
+Usage: ``.venv/bin/python benchmarks/perversion.py [--baseline-every K] [--repeat R] [--skip-slow]``
+(the family baseline solves every K-th member and scales the time by K; ``--skip-slow`` leaves out
+T = 1e-4 and the empty-cache compile).  It runs against whatever ``tendril`` imports, so the same
+script times an older tree with ``PYTHONPATH=<old>/src``.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import gc
 import math
 import os
+import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -36,18 +51,21 @@ from scipy.optimize import brentq
 import tendril as t
 from tendril import _kernels
 from tendril.helices import tension_of_kappa
+from tendril.numerics import shooting as sh
 
 ROD = t.Rod()
 K, LAM, GAM = ROD.K, ROD.Lambda, ROD.Gamma
 
 
-def median_time(f, repeat: int) -> float:
-    f()  # warm-up
+def median_time(f, repeat: int, warm: bool = True) -> float:
+    """Median CPU seconds of ``f()`` over ``repeat`` calls (after one warm-up call)."""
+    if warm:
+        f()
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         f()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return statistics.median(times)
 
 
@@ -129,37 +147,137 @@ def baseline_family(tensions, every: int) -> tuple[float, int, int]:
 
 
 # --------------------------------------------------------------------------------------------
+# floors
 
 
-def compile_cost() -> tuple[float, float]:
-    """Seconds of the first solve in a fresh process: into an empty numba cache, then from it;
-    minus the steady-state time of that solve."""
-    code = ("import time, tendril as t\nt0 = time.perf_counter()\n"
-            "t.solve_perversion(t.Rod(), mu=-0.1, method='shooting')\n"
-            "t.solve_perversion(t.Rod(), mu=-0.1, method='collocation')\n"
-            "print(time.perf_counter() - t0)\n")
+def one_pass(T: float | None = None, *, mu: float | None = None, rtol: float, tangent: bool,
+             repeat: int = 5) -> float:
+    """CPU seconds of one compiled shot along the perversion's half orbit at T (or mu)."""
+    pv = _solved(T, mu)
+    helix = t.asymptotic_helix(ROD, T, mu=mu)
+    sub = sh.fixed_point_subspaces(ROD, helix)
+    chart = sh.make_chart(sub)
+    label = pv._label
+    n = 10 * pv.nodes[0].size + 1000
+    S, Y = np.empty(n), np.empty((n, 6))
+    p = np.array([ROD.K, ROD.Lambda, ROD.Gamma, ROD.tau0])
+    args = (chart.Qu, chart.Au, chart.LT, chart.LinvT, float(label), sh.START_DISTANCE, sub.Xs, p, sub.Qc,
+            float(rtol), sh.initial_step(sub), 1e9, 1, 1 if tangent else 0, S, Y)
+    return median_time(lambda: _kernels.shoot(*args), repeat)
+
+
+@functools.lru_cache(maxsize=8)
+def _solved(T: float | None, mu: float | None) -> t.Perversion:
+    return t.solve_perversion(ROD, T, mu=mu)
+
+
+def scan_tolerance(T: float | None = None, *, mu: float | None = None) -> float:
+    helix = t.asymptotic_helix(ROD, T, mu=mu)
+    f = getattr(sh, "scan_rtol", None)  # older trees scan at 1e-7 everywhere
+    return f(sh.fixed_point_subspaces(ROD, helix)) if f is not None else 1e-7
+
+
+def scratch_floor(T: float | None = None, *, mu: float | None = None, repeat: int = 5) -> float:
+    """13 scan passes + 3 Newton passes with the tangent (module docstring)."""
+    return (13 * one_pass(T, mu=mu, rtol=scan_tolerance(T, mu=mu), tangent=False, repeat=repeat)
+            + 3 * one_pass(T, mu=mu, rtol=1e-12, tangent=True, repeat=repeat))
+
+
+def collocation_floor(T: float, repeat: int) -> float:
+    """One collocation of the converged orbit from itself (module docstring)."""
+    from tendril.numerics.collocation import collocate_half_orbit
+
+    pv = t.solve_perversion(ROD, T)
+    s = pv.nodes[0]
+    return median_time(lambda: collocate_half_orbit(ROD, pv._sub, pv._half, length=-float(s[0]),
+                                                    step=float(s[-1] - s[-2]), tol=1e-10), repeat)
+
+
+# --------------------------------------------------------------------------------------------
+# start-up, in fresh processes
+
+FIRST = """
+import sys, time
+t0 = time.perf_counter()
+import tendril as t
+t1 = time.perf_counter()
+t.solve_perversion(t.Rod(), mu=-0.1, method="shooting")
+t2 = time.perf_counter()
+if sys.argv[1] == "both":
+    t.solve_perversion(t.Rod(), mu=-0.1, method="collocation")
+t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2)
+"""
+
+
+def start_up(skip_cold: bool) -> dict[str, list[float]]:
+    """(import, first shooting solve, first collocation solve) seconds: compiling into an empty cache
+    (one process, unless ``skip_cold``), then three processes loading from the in-tree cache."""
+    out: dict[str, list[float]] = {}
+    src = Path(t.__file__).resolve().parent
     with tempfile.TemporaryDirectory() as d:
-        env = dict(os.environ, NUMBA_CACHE_DIR=d)
-        cold = float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                                    check=True).stdout)
-        warm = float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                                    check=True).stdout)
-    return cold, warm
+        env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+        if not skip_cold:
+            shutil.copytree(src, Path(d) / "site" / "tendril", ignore=shutil.ignore_patterns("__pycache__"))
+            cold = dict(env, PYTHONPATH=str(Path(d) / "site"), NUMBA_CACHE_DIR=str(Path(d) / "cache"))
+            r = subprocess.run([sys.executable, "-c", FIRST, "both"], env=cold, capture_output=True, text=True,
+                               check=True)
+            out["cold"] = [float(x) for x in r.stdout.split()]
+            out["cold_stderr"] = r.stderr.strip()  # type: ignore[assignment]
+        warm = []
+        for _ in range(3):
+            r = subprocess.run([sys.executable, "-c", FIRST, "one"], env=env, capture_output=True, text=True,
+                               check=True)
+            warm.append([float(x) for x in r.stdout.split()])
+        out["warm"] = [statistics.median(col) for col in zip(*warm, strict=True)]
+    return out
+
+
+def family_memory(n: int) -> float:
+    """Bytes per member kept by a ``dense=False`` family after it is built."""
+    gc.collect()
+    tracemalloc.start()
+    fam = t.perversion_family(ROD, n=n)
+    gc.collect()
+    kept = tracemalloc.get_traced_memory()[0]
+    tracemalloc.stop()
+    del fam
+    return kept / n
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def row(task: str, value: str, baseline: float | None, ours: float, floor: float | None) -> None:
+    b = f"{baseline / ours:>8.0f}x" if baseline is not None else f"{'n/a':>9}"
+    f = f"{ours / floor:>8.2f}x" if floor is not None else f"{'n/a':>9}"
+    print(f"{task:<52}{value:>12}{b}{f}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline-every", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--skip-slow", action="store_true")
     args = ap.parse_args()
     kappas = np.linspace(0.02, 0.98, 200)
     tensions = np.array([tension_of_kappa(ROD, k) for k in kappas])
     T_paper = (K / math.sqrt(GAM) - 0.1) ** 2
+    R = args.repeat
 
-    one = median_time(lambda: t.solve_perversion(ROD, mu=-0.1), 5 * args.repeat)
-    fam = median_time(lambda: t.perversion_family(ROD, n=200), args.repeat)
+    one = median_time(lambda: t.solve_perversion(ROD, mu=-0.1), 20 * R)
+    fam = median_time(lambda: t.perversion_family(ROD, n=200), R)
     f = t.perversion_family(ROD, n=200)
     methods = {m: int(np.sum(f.table["method"] == m)) for m in ("shooting", "collocation")}
+    t3 = median_time(lambda: t.solve_perversion(ROD, 1e-3), 3)
+    t4 = None if args.skip_slow else median_time(lambda: t.solve_perversion(ROD, 1e-4), 1, warm=False)
+    end = median_time(lambda: t.solve_perversion(ROD, 1.333), R)
+
+    floor_one = scratch_floor(mu=-0.1, repeat=20)
+    floor_t3 = scratch_floor(1e-3, repeat=3)
+    floor_t4 = None if args.skip_slow else scratch_floor(1e-4, repeat=1)
+    floor_fam = 200 * 2 * one_pass(mu=-0.1, rtol=1e-12, tangent=True, repeat=20)
+    floor_end = collocation_floor(1.333, R)
 
     b = Baseline(T_paper)
     b_one = median_time(b.solve, 3)
@@ -171,26 +289,40 @@ def main() -> None:
     b_fam, solved, failed = baseline_family(tensions, args.baseline_every)
     b_fam_scaled = b_fam * args.baseline_every
 
+    kept = family_memory(200)
     tracemalloc.start()
     dense = t.perversion_family(ROD, n=200, dense=True)
     _ = [m.width for m in dense.members]
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
-    cold, warm = compile_cost()
+    del dense
+    su = start_up(args.skip_slow)
 
-    print(f"tendril {t.__version__}, numba {'on' if _kernels.HAVE_NUMBA else 'off'}, {os.cpu_count()} CPUs")
-    print(f"{'task':<46}{'tendril':>12}{'baseline':>12}{'ratio':>9}")
-    print(f"{'one perversion from scratch (mu=-0.1, 1e-10)':<46}{one * 1e3:>10.2f}ms{b_one * 1e3:>10.1f}ms"
-          f"{b_one / one:>8.0f}x")
-    note = "" if args.baseline_every == 1 else f" ({solved + failed} members x{args.baseline_every})"
-    print(f"{'200-member family 0.02K..0.98K':<46}{fam:>11.3f}s{b_fam_scaled:>11.2f}s{b_fam_scaled / fam:>8.0f}x"
-          + note)
-    print(f"  family methods: {methods}; baseline solved {solved}, failed {failed} (ill-conditioned above T*)")
+    print(f"tendril {t.__version__}, numba {'on' if _kernels.HAVE_NUMBA else 'off'}, {os.cpu_count()} CPUs; "
+          "CPU-time medians (start-up: wall time of fresh processes)")
+    print(f"{'task':<52}{'tendril':>12}{'baseline':>9}{'/floor':>9}")
+    if t4 is not None:
+        row("T = 1e-4 from scratch (orbit ~2e5 long)", f"{t4:.2f}s", None, t4, floor_t4)
+    row("T = 1e-3 from scratch", f"{t3:.3f}s", None, t3, floor_t3)
+    row("one orbit from scratch, mu = -0.1", f"{one * 1e3:.3f}ms", b_one, one, floor_one)
+    note = "" if args.baseline_every == 1 else f" (baseline: {solved + failed} members x{args.baseline_every})"
+    row("200-member family 0.02K..0.98K", f"{fam:.3f}s", b_fam_scaled, fam, floor_fam)
+    w = su["warm"]
+    row("first solve, fresh process, disk cache (+import)", f"{w[1]:.2f}s", None, w[1], None)
+    print(f"  import tendril {w[0]:.2f} s; import + first solve {w[0] + w[1]:.2f} s")
+    if "cold" in su:
+        c = su["cold"]
+        row("first solve, empty numba cache (shoot, +colloc)", f"{c[1]:.1f}s", None, c[1], None)
+        print(f"  then the first collocation solve {c[2]:.1f} s: compiling for both {c[1] + c[2]:.1f} s; "
+              f"stderr: {su['cold_stderr'] or '(nothing)'}")
+    row("T = 1.333 (collocation, 99.98 % of K^2/Gamma)", f"{end:.3f}s", None, end, floor_end)
+    row("family memory with dense=False, per member", f"{kept / 1e3:.2f}kB", None, kept, None)
+    print(f"  family methods: {methods}; baseline solved {solved}, failed {failed}{note}")
     print(f"  baseline symmetry point vs tendril: max |dX(0)| = {b_err:.2e}")
-    print(f"  per member: {fam / 200 * 1e3:.2f} ms")
-    print(f"{'peak memory, family with 200 dense members':<46}{peak:>10.1f}MB")
-    print(f"{'first call (both methods), empty numba cache':<46}{cold:>11.2f}s")
-    print(f"{'first call (both methods), from the disk cache':<46}{warm:>11.2f}s")
+    print(f"  floors: mu = -0.1 {floor_one * 1e3:.3f} ms, T = 1e-3 {floor_t3:.3f} s"
+          + (f", T = 1e-4 {floor_t4:.2f} s" if floor_t4 is not None else "")
+          + f", family {floor_fam:.3f} s, T = 1.333 {floor_end:.3f} s")
+    print(f"{'peak memory, family with 200 dense members':<52}{peak:>10.1f}MB")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,17 @@
 """Reference numbers computed independently (../shared/reference, copied to tests/reference)."""
 
-import json
 import os
-from pathlib import Path
 
-import pytest
-from hypothesis import settings
+# One BLAS thread per process: the tests run beside other processes on 2 cores, where a threaded dense
+# LU was measured 12x slower (set before NumPy loads its BLAS).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import json  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
 
 # CI runs the property tests on a fixed set of examples (reproducible); elsewhere they explore.
 settings.register_profile("ci", derandomize=True, print_blob=True)

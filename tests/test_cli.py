@@ -17,19 +17,21 @@ def test_helix_json_matches_reference(capsys, statics_ref):
     rc, out, _ = run(capsys, "helix", "--tension", "0.5", "--json")
     assert rc == 0
     d = json.loads(out)
-    assert d["curvature kappa"] == pytest.approx(statics_ref["asymptotic_helix"][0]["curvature"], rel=1e-9)
+    assert d["kappa"] == pytest.approx(statics_ref["asymptotic_helix"][0]["curvature"], rel=1e-9)
 
 
 def test_table_output(capsys):
     rc, out, _ = run(capsys, "spring", "--extension", "0.5")
-    assert rc == 0 and "tension T (scaled)" in out and "0.0598725272" in out
+    # rounded to 6 digits in the table, with its unit (scaled force EI1/L^2)
+    assert rc == 0 and "tension T" in out and "0.0598725" in out and "EI1/L^2" in out
 
 
 def test_contact_si(capsys):
     rc, out, _ = run(capsys, "contact", "--E", "2e11", "--poisson", "0.3", "--wire-diameter", "1e-3",
                      "--curvature", "10", "--json")
     d = json.loads(out)
-    assert rc == 0 and d["active"] == "turn contact" and d["diameter D (scaled)"] == pytest.approx(0.01)
+    assert rc == 0 and d["active"] == "turn contact" and d["D"] == pytest.approx(0.01)
+    assert d["si"]["D"] == pytest.approx(1e-3) and d["units"]["D"] == "m"
 
 
 @pytest.mark.parametrize("argv,name", [
@@ -86,5 +88,6 @@ def test_helix_si_input_against_52_in_si_units(capsys):
                      "--curvature", str(K), "--tension", str(T), "--json")
     res = json.loads(out)
     assert rc == 0
-    assert res["radius (m)"] == pytest.approx(k / (k * k + tau * tau), rel=1e-10)
-    assert res["pitch (m)"] == pytest.approx(2 * math.pi * tau / (k * k + tau * tau), rel=1e-10)
+    assert res["si"]["radius"] == pytest.approx(k / (k * k + tau * tau), rel=1e-10)
+    assert res["si"]["pitch"] == pytest.approx(2 * math.pi * tau / (k * k + tau * tau), rel=1e-10)
+    assert res["si"]["T"] == pytest.approx(T, rel=1e-12) and res["units"]["pitch"] == "m"

@@ -94,16 +94,17 @@ def test_obj_read_back_with_meshio(helix, tmp_path, caps):
     D, sides = 0.3, 12
     path = export_obj(o, tmp_path / "rod.obj", diameter=D, s=s, sides=sides, caps=caps)
     m = meshio.read(path)
-    nv = s.size * sides + (2 * (sides + 1) if caps else 0)
+    nv = s.size * sides + (2 if caps else 0)  # shared vertices: the caps reuse the end rings, plus two centres
     nf = 2 * (s.size - 1) * sides + (2 * sides if caps else 0)
     assert m.points.shape == (nv, 3)
     assert m.cells_dict["triangle"].shape == (nf, 3)
-    tube = m.points[: s.size * sides]
-    np.testing.assert_allclose(distance_to_helix(tube, k, t, s[0], s[-1]), D / 2, atol=1e-8)
-    if caps:  # the cap centres sit on the centerline ends, the rims at D/2
-        np.testing.assert_allclose(m.points[[nv - sides - 2, nv - 1]], helix37(k, t, s[[0, -1]]), atol=1e-8)
-        rims = np.concatenate([m.points[s.size * sides: nv - sides - 2], m.points[nv - sides - 1: nv - 1]])
-        np.testing.assert_allclose(distance_to_helix(rims, k, t, s[0], s[-1]), D / 2, atol=1e-8)
+    d = distance_to_helix(m.points, k, t, s[0], s[-1])
+    on_axis = d < 1e-8
+    assert np.count_nonzero(on_axis) == (2 if caps else 0)  # the cap centres sit on the centerline ends
+    np.testing.assert_allclose(d[~on_axis], D / 2, atol=1e-8)
+    if caps:
+        np.testing.assert_allclose(np.sort(m.points[on_axis], axis=0), np.sort(helix37(k, t, s[[0, -1]]), axis=0),
+                                   atol=1e-8)
     vn = m.point_data["obj:vn"]
     assert vn.shape == (nv, 3)
     np.testing.assert_allclose(np.linalg.norm(vn, axis=1), 1.0, atol=1e-7)
@@ -177,8 +178,8 @@ def test_cli_export_helix(tmp_path, capsys):
     m = meshio.read(out)
     lam = math.hypot(0.740185276541, 0.50637408166)  # statics.json, T = 0.5
     rings = math.ceil(2 * 3 * 2 * math.pi / lam * 4) + 1  # three turns each way, 4 per unit length
-    assert m.points.shape[0] == rings * 10 + 2 * 11
-    assert '"max admissible diameter"' in capsys.readouterr().out
+    assert m.points.shape[0] == rings * 10 + 2  # shared vertices, two cap centres
+    assert '"max_diameter"' in capsys.readouterr().out  # --json: the vocabulary's keys
     rc = main(["export", "--helix", "--diameter", "0.3", "--out", str(tmp_path / "h.vtp")])
     assert rc == 0 and ET.parse(tmp_path / "h.vtp").getroot().get("type") == "PolyData"
     assert main(["export", "--helix", "--diameter", "-1", "--out", str(tmp_path / "x.stl")]) == 2

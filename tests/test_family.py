@@ -8,7 +8,7 @@ import pytest
 
 from tendril import ParameterError, Rod, perversion_family, solve_perversion
 from tendril.cli import main
-from tendril.family import TABLE_COLUMNS, continue_family
+from tendril.family import FAMILY_COLUMNS, continue_family
 from tendril.helices import asymptotic_helix, tension_of_kappa
 
 ROD = Rod()
@@ -22,8 +22,8 @@ def family():
 def test_table_layout_and_spacing(family):
     tb = family.table
     assert family.parameter == "tension" and len(family) == 50
-    assert set(tb) == set(TABLE_COLUMNS)
-    assert all(len(tb[c]) == 50 for c in TABLE_COLUMNS)
+    assert set(tb) == set(FAMILY_COLUMNS)
+    assert all(len(tb[c]) == 50 for c in FAMILY_COLUMNS)
     assert np.allclose(tb["kappa"], np.linspace(0.02, 0.98, 50), atol=1e-12)
     assert np.allclose(tb["T"], [tension_of_kappa(ROD, k) for k in np.linspace(0.02, 0.98, 50)], rtol=1e-13)
     assert set(tb["method"]) <= {"shooting", "collocation"}
@@ -103,7 +103,7 @@ def test_save_csv_and_json(tmp_path):
     fam = perversion_family(ROD, n=3)
     assert fam.save(tmp_path / "f.csv") == "csv"
     rows = (tmp_path / "f.csv").read_text().splitlines()
-    assert rows[0].split(",") == list(TABLE_COLUMNS) and len(rows) == 4
+    assert rows[0].split(",") == list(FAMILY_COLUMNS) and len(rows) == 4
     assert fam.save(tmp_path / "f.json") == "json"
     doc = json.loads((tmp_path / "f.json").read_text())
     assert doc["parameter"] == "tension" and doc["table"]["T"] == pytest.approx(fam.table["T"].tolist())
@@ -130,8 +130,9 @@ def test_cli_family(tmp_path, capsys):
     out = tmp_path / "fam.json"
     assert main(["family", "--n", "4", "--out", str(out), "--json"]) == 0
     cap = capsys.readouterr()
-    assert json.loads(cap.out)["members"] == 4 and "4/4" in cap.err
-    assert len(json.loads(out.read_text())["table"]["width"]) == 4
+    printed, saved = json.loads(cap.out), json.loads(out.read_text())
+    assert printed.keys() == saved.keys() and printed["table"].keys() == saved["table"].keys()  # --json = the file
+    assert len(saved["table"]["width"]) == 4 and "4/4" in cap.err  # the progress bar's last frame
     assert main(["family", "--n", "4", "--out", str(tmp_path / "x.txt")]) == 2
     assert ".csv or .json" in capsys.readouterr().err
 

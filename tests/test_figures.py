@@ -160,7 +160,8 @@ def test_cli_figures_only_quick(tmp_path, capsys):
     rc = main(["figures", "--out", str(tmp_path), "--only", "8,12", "--quick"])
     out = capsys.readouterr()
     assert rc == 0
-    assert "fig 8" in out.err and "fig 12" in out.err and "2/2" in out.err
+    assert "2/2" in out.err  # the progress bar (its last frame where stderr is not a terminal)
+    assert "fig08.png" in out.out and "fig12.png" in out.out  # the table of written figures
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "fig08.csv", "fig08.pdf", "fig08.png", "fig12.csv", "fig12.pdf", "fig12.png"]
 

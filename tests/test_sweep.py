@@ -365,7 +365,7 @@ def test_cli_sweep_and_plot(tmp_path, capsys, family_serial):
                      "--netcdf", str(tmp_path / "f.nc"), "--quiet", "--json")
     assert rc == 0
     doc = json.loads(out)
-    assert doc["dimensions"] == {"Gamma": 2, "Lambda": 2, "member": 20} and doc["status counts"] == {"SUCCESS": 80}
+    assert doc["dimensions"] == {"Gamma": 2, "Lambda": 2, "member": 20} and doc["status_counts"] == {"SUCCESS": 80}
     assert_same(open_sweep(store).load(), family_serial.sel(Lambda=[1.0, 4.0]))
     assert (tmp_path / "f.nc").stat().st_size > 0
     fig = tmp_path / "w.png"

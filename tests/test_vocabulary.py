@@ -10,7 +10,7 @@ import pytest
 
 from tendril import Rod, asymptotic_helix, perversion_family, solve_perversion
 from tendril.cli import main
-from tendril.orbits.vocabulary import LABELS, TABLE_COLUMNS
+from tendril.orbits.vocabulary import FAMILY_COLUMNS, LABELS
 
 ROD = Rod()
 
@@ -27,17 +27,17 @@ def pv():
 def test_to_dict_table_csv_and_cli_share_the_keys(pv, tmp_path, capsys):
     doc = pv.to_dict()
     leaves = _leaves(doc)
-    assert set(TABLE_COLUMNS) <= set(leaves) and set(leaves) <= set(LABELS)
+    assert set(FAMILY_COLUMNS) <= set(leaves) and set(leaves) <= set(LABELS)
     text = json.dumps(doc, allow_nan=False)  # no NaN/Infinity tokens
     assert leaves["error_estimate"] is None and "error_estimate" in doc["null_reasons"]
     fam = perversion_family(ROD, [pv.tension])
-    row = {k: fam.table[k][0] for k in TABLE_COLUMNS}
-    for k in TABLE_COLUMNS:  # same quantity, same name, same value (time and iterations are per solve)
+    row = {k: fam.table[k][0] for k in FAMILY_COLUMNS}
+    for k in FAMILY_COLUMNS:  # same quantity, same name, same value (time and iterations are per solve)
         if k not in ("time_s", "iterations", "error_estimate", "method"):
-            assert row[k] == pytest.approx(leaves[k], rel=1e-9, abs=1e-12), k
+            assert row[k] == pytest.approx(float(leaves[k]), rel=1e-9, abs=1e-12), k  # bool flags: 0/1
     fam.save(tmp_path / "f.csv")
     with open(tmp_path / "f.csv") as f:
-        assert tuple(next(csv.reader(f))) == TABLE_COLUMNS
+        assert tuple(next(csv.reader(f))) == FAMILY_COLUMNS
     assert main(["perversion", "--mu", "-0.1", "--method", "shooting", "--json", "--out", str(tmp_path)]) == 0
     out = json.loads(capsys.readouterr().out)
     saved = json.loads((tmp_path / "perversion.json").read_text())

@@ -185,3 +185,25 @@ def test_homoclinic_pair_of_fig_19_connects_helices_of_the_same_handedness():
     assert signs[0] == -signs[1]
     with pytest.raises(ParameterError, match="C"):
         z.homoclinic_pair(rod, -0.1, C=-1.0)
+
+
+def test_orbits_leave_a_weak_saddle_without_nan():
+    """Found by the fuzz test: at x_f = 0.328125, psi~ = -0.1 (x_f^2 + psi~ = 0.0077, a weak saddle)
+    Q rounds below 0 one delta from the double zero and the start point was NaN.  The points must be
+    finite, and next to x_f |y| must be sqrt(Q) of (140)-(141) in 40-digit arithmetic, with (m1, m2)
+    solved there from the double zero Q(x_f) = Q'(x_f) = 0."""
+    mpmath = pytest.importorskip("mpmath")
+    mpmath.mp.dps = 40
+    x_f, p = 0.328125, -0.1
+    r2, X_f = mpmath.sqrt(2), mpmath.mpf(x_f)
+    c, s = mpmath.cos(r2 * X_f), mpmath.sin(r2 * X_f)
+    m1, m2 = mpmath.lu_solve(mpmath.matrix([[c, s], [-r2 * s, r2 * c]]), mpmath.matrix([1 - p - X_f**2, -2 * X_f]))
+    for o in z.orbits_from(p, x_f):
+        assert np.isfinite(o.xyz).all()
+        if o.kind != "unbounded":  # the homoclinic one is integrated from its start point
+            continue
+        dx = np.abs(o.xyz[:, 0] - x_f)
+        for x, y, _ in o.xyz[(dx > 1e-5) & (dx < 1e-3)]:  # nearer, float (m1, m2) shift the double zero
+            X = mpmath.mpf(x)
+            Q = X * X + p - 1 + m1 * mpmath.cos(r2 * X) + m2 * mpmath.sin(r2 * X)
+            assert abs(abs(y) - float(mpmath.sqrt(Q))) <= 1e-3 * abs(y)

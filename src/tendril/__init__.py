@@ -69,6 +69,7 @@ _LAZY: dict[str, str] = {
     "export_obj": "geometry.export",
     "export_stl": "geometry.export",
     "export_vtp": "geometry.export",
+    "export_vtu": "geometry.export",
     "Family": "orbits.family",
     "perversion_family": "orbits.family",
     "FigureUnavailable": "figures",
@@ -95,6 +96,14 @@ _LAZY: dict[str, str] = {
     "first_self_intersection": "geometry.thickness",
     "max_diameter": "geometry.thickness",
     "Branch": "continuation",
+    "spectrum_transitions": "helices.equilibria",
+    "spectrum_ranges": "helices.equilibria",
+    "ClampedRod": "finite",
+    "ClampedSolution": "finite",
+    "critical_tensions": "finite",
+    "solve_clamped": "finite",
+    "force_extension": "finite",
+    "quasistatic": "finite",
 }
 
 #: module paths of earlier versions -> the module(s) its contents live in now.  One target: the old

@@ -26,11 +26,11 @@ from ._validate import ConvergenceError, ParameterError
 from ._version import __version__
 
 DESCRIPTION = ("Static Kirchhoff rods with intrinsic curvature: helices, perversions, spring laws, "
-               "self-contact, normal forms, figures and 3-D exports (scaled units: length 1/K, force EI1 K^2). "
+               "self-contact, normal forms, figures and 3-D exports (scaled units L, EI1/L^2, or SI with --E --poisson --wire-diameter --curvature). "
                "'tendril COMMAND --help' for each command.")
 
 # Subcommand modules under tendril._cli, each exposing register(subparsers).
-COMMANDS = ["helix", "spring", "contact", "figures", "export", "normal_form", "perversion", "family", "connections", "sweep"]
+COMMANDS = ["helix", "spring", "contact", "figures", "export", "normal_form", "perversion", "family", "connections", "sweep", "explore", "clamped", "force_extension"]
 
 
 class _Parser(argparse.ArgumentParser):

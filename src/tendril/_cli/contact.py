@@ -6,13 +6,13 @@ import argparse
 
 from .._validate import ParameterError
 from ..helices import contact
-from .common import add_material_options, add_rod_options, emit, rod_from_args
+from .common import Q, add_material_options, add_rod_options, emit, rod_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("contact", help="self-contact limit of the asymptotic helices (section 3.4)",
                        description="Tightest admissible asymptotic helix and smallest tension for a rod "
-                       "of diameter D (Figs. 13-14, ERRATA 16).")
+                       "of diameter D (Figs. 13-14, docs/errata.md item 16).")
     p.add_argument("--diameter", type=float,
                    help="rod diameter D (scaled; m with SI input, default the wire diameter)")
     add_rod_options(p)
@@ -23,7 +23,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
     scales = rod.scales
-    si = scales is not None
     if args.diameter is None:
         if scales is None:
             raise ParameterError("--diameter is required (scaled units, D > 0) unless SI material input is given")
@@ -32,12 +31,8 @@ def run(args: argparse.Namespace) -> int:
         D = scales.from_si(args.diameter, "length") if scales is not None else args.diameter
     lim = contact.self_contact_limit(rod, D)
     opt = contact.optimal_helix(D)
-    rows = {"diameter D (scaled)": D, "kappa_max": lim.kappa_max, "tau at kappa_max": lim.tau,
-            "tension_min (scaled)": lim.tension_min, "active": lim.active,
-            "critical diameter D0": contact.critical_diameter(rod),
-            "optimal helix kappa, tau": [opt.kappa, opt.tau], "optimal pitch/radius": opt.pitch_over_radius}
-    if si:
-        rows |= {"tension_min (N)": rod.si(lim.tension_min, "force"),
-                 "kappa_max (1/m)": rod.si(lim.kappa_max, "curvature")}
-    emit(args, "Self-contact limit of the asymptotic helices (section 3.4)", rows)
+    rows = [Q("D", D), Q("kappa_max", lim.kappa_max), Q("tau_at_kappa_max", lim.tau), Q("tension_min", lim.tension_min),
+            Q("active", lim.active), Q("D0", contact.critical_diameter(rod)), Q("optimal_kappa", opt.kappa),
+            Q("optimal_tau", opt.tau), Q("pitch_over_radius", opt.pitch_over_radius)]
+    emit(args, "Self-contact limit of the asymptotic helices (section 3.4)", rows, rod=rod)
     return 0

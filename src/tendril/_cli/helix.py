@@ -6,9 +6,11 @@ import argparse
 
 from ..helices.equilibria import T_star, asymptotic_helix
 from .common import (
+    Q,
     add_material_options,
     add_rod_options,
     add_tension_options,
+    default_text,
     emit,
     rod_from_args,
     tension_choice,
@@ -17,8 +19,8 @@ from .common import (
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("helix", help="asymptotic helices X+- at a tension (eqs. (50)-(57))",
-                       description="Asymptotic helices of a perversion at tension T (scaled units).")
-    add_tension_options(p, default="K^2/(2 Gamma) (N with SI input)")
+                       description="Asymptotic helices of a perversion at tension T (scaled or SI units).")
+    add_tension_options(p)
     add_rod_options(p)
     add_material_options(p)
     p.set_defaults(func=run)
@@ -26,21 +28,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
-    si = rod.scales is not None
-    choice = tension_choice(args, rod)
-    if rod.scales is not None and args.tension is not None:
-        choice["tension"] = rod.scales.from_si(args.tension, "force")
-    h = asymptotic_helix(rod, **choice)
-    rows = {
-        "tension T": h.tension, "mu": h.mu, "curvature kappa": h.curvature, "torsion tau": h.torsion,
-        "gamma": h.gamma, "radius": h.radius, "pitch": h.pitch, "handedness (X+)": h.handedness,
-        "state X+": h.state, "force at +inf": h.force, "moment at +inf": h.moment,
-        "invariants I1,I2,I3": h.invariants, "spectrum": h.spectrum, "rates": list(h.rates),
-        "eigenvalues": [complex(z) for z in h.eigenvalues], "T_star": T_star(rod),
-        "critical tension K^2/Gamma": rod.critical_tension,
-    }
-    if si:
-        rows |= {"tension T (N)": rod.si(h.tension, "force"), "radius (m)": rod.si(h.radius, "length"),
-                 "pitch (m)": rod.si(h.pitch, "length"), "critical tension (N)": rod.si(rod.critical_tension, "force")}
-    emit(args, f"Asymptotic helix of a perversion (K={rod.K:g}, Lambda={rod.Lambda:.6g}, Gamma={rod.Gamma:.6g})", rows)
+    h = asymptotic_helix(rod, **tension_choice(args, rod))
+    rows = [
+        Q("T", h.tension), Q("mu", h.mu), Q("kappa", h.curvature), Q("tau", h.torsion), Q("gamma", h.gamma),
+        Q("radius", h.radius), Q("pitch", h.pitch), Q("handedness", h.handedness),
+        Q("state", h.state, label="state X+ (F, kappa)"), Q("force", h.force), Q("moment", h.moment),
+        Q("invariants", h.invariants), Q("spectrum", h.spectrum), Q("rates", list(h.rates)),
+        Q("eigenvalues", [complex(z) for z in h.eigenvalues]), Q("T_star", T_star(rod)),
+        Q("critical_tension", rod.critical_tension),
+    ]
+    emit(args, f"Asymptotic helix of a perversion{default_text(args)} (K={rod.K:g}, Lambda={rod.Lambda:.6g}, "
+         f"Gamma={rod.Gamma:.6g})", rows, rod=rod)
     return 0

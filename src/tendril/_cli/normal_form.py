@@ -80,7 +80,7 @@ def _latex(args: argparse.Namespace) -> int:
     try:
         from ..normal_forms import symbolic
     except ImportError as e:
-        raise ParameterError(f"--latex needs SymPy ({e}); install tendril[symbolic]") from None
+        raise ParameterError(f"--latex needs SymPy ({e}); pip install 'tendril-rods[symbolic]'") from None
     rows: dict[str, str] = {}
     for sec, d in (("section 4", symbolic.derive_section4(args.order)), ("section 6", symbolic.derive_section6(args.order))):
         rows |= {f"{sec} {k}": v for k, v in d.latex().items()}

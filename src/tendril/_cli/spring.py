@@ -8,13 +8,15 @@ import math
 from .._validate import ParameterError, check_real
 from ..helices import springs
 from ..model.rod import Rod
-from .common import add_material_options, add_rod_options, emit, rod_from_args
+from .common import Q, add_material_options, add_rod_options, emit, rod_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("spring", help="spring laws of perverted and helical rods (section 3.3)",
                        description="Tension for a given extension of a perversion spring (59)-(64) or, "
-                       "with --tau0, of a helical spring (66)-(71).")
+                       "with --tau0, of a helical spring (66)-(71).  The extension d is that of one unstressed "
+                       "turn (arclength 2 pi/K); a cord of n turns stretches n d, so its spring constant is "
+                       "(dT/dd)/n.")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--extension", type=float,
                    help="axial separation d of points one unstressed turn apart (m with SI input)")
@@ -30,9 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     rod = rod_from_args(args)
     scales = rod.scales
-    si = scales is not None
     if args.tau0:
-        if si:
+        if scales is not None:
             raise ParameterError("--tau0 with SI material input is not supported; use scaled units")
         return _helical(args, rod)
     turn = 2 * math.pi / rod.K
@@ -45,13 +46,11 @@ def run(args: argparse.Namespace) -> int:
         else:
             d = check_real("--fraction", args.fraction, lo=0.0, hi=1.0, lo_closed=True, hi_closed=True) * turn
         T = springs.perversion_spring_tension(rod, d)
-    rows = {"extension d (scaled)": d, "fraction delta = dK/2pi": d / turn, "tension T (scaled)": T,
-            "Hooke constant dT/dd (scaled)": springs.perversion_hooke_constant(rod),
-            "ideal (Hooke) tension (scaled)": springs.perversion_hooke_constant(rod) * d}
-    if si:
-        rows |= {"extension d (m)": rod.si(d, "length"), "tension T (N)": rod.si(T, "force"),
-                 "h = Gamma EI1 K^2 (N)": springs.perversion_hooke_constant_si(rod)}
-    emit(args, "Perversion spring (eqs. (59)-(64))", rows)
+    k = springs.perversion_hooke_constant(rod)
+    rows = [Q("extension", d), Q("fraction", d / turn), Q("T", T), Q("stiffness", k, label="spring constant dT/dd "
+                                                                        "(Hooke, d -> 0)"),
+            Q("hooke_tension", k * d), Q("hooke_h", rod.Gamma * rod.K**2, kind="force")]
+    emit(args, "Perversion spring (eqs. (59)-(64)), one unstressed turn", rows, rod=rod)
     return 0
 
 
@@ -64,7 +63,7 @@ def _helical(args: argparse.Namespace, rod: Rod) -> int:
             raise ParameterError("the helical spring takes --fraction delta in [delta0, 1) or --tension")
         delta = args.fraction
         T = springs.helical_spring_tension(rod, delta)
-    emit(args, "Helical spring (eqs. (66)-(71))", {
-        "fraction delta": delta, "rest fraction delta0": springs.helical_rest_fraction(rod),
-        "tension T (scaled)": T, "Hooke constant (scaled)": springs.helical_hooke_constant(rod)})
+    emit(args, "Helical spring (eqs. (66)-(71))", [
+        Q("fraction", delta, label="fraction delta"), Q("rest_fraction", springs.helical_rest_fraction(rod)),
+        Q("T", T), Q("hooke_delta", springs.helical_hooke_constant(rod), kind="force")], rod=rod)
     return 0

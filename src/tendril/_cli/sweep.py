@@ -18,7 +18,7 @@ from typing import Any
 from .._io import atomic_path
 from .._validate import ParameterError
 from ..orbits.perversion import METHODS
-from .common import emit
+from .common import Q, emit
 
 GRID_HELP = "start:stop:count (evenly spaced, both ends) or a comma list"
 
@@ -38,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     fam.add_argument("--method", choices=METHODS, default="auto", help="solver (default auto)")
     fam.add_argument("--tol", type=float, default=1e-10, help="target accuracy of each orbit (default 1e-10)")
     hel = kinds.add_parser("helix", help="asymptotic helices, T*, self-contact limits over (Gamma, Lambda, T, D)",
-                           description="Asymptotic helices at the tensions T (eqs. (50)-(57)), T* (ERRATA 9) and the "
+                           description="Asymptotic helices at the tensions T (eqs. (50)-(57)), T* (docs/errata.md item 9) and the "
                            "self-contact limits at the diameters D (section 3.4) of every rod of the grid.")
     _grid_options(hel, "tensions T (points with T >= K^2/Gamma are recorded as OUT_OF_RANGE)", tension_required=True)
     hel.add_argument("--diameter", required=True, help=f"rod diameters D in 1/K: {GRID_HELP}")
@@ -108,15 +108,22 @@ def run(args: argparse.Namespace) -> int:
         return 130
     statuses = [s for s in ds.data_vars if str(s).endswith("status")]
     names = ds["status"].attrs["flag_meanings"].split()
-    rows: dict[str, Any] = {"kind": kind, "store": args.out, "dimensions": dict(ds.sizes),
-                            "time (s)": time.perf_counter() - t0}
+    rows = [Q("kind", kind), Q("store", args.out), Q("dimensions", dict(ds.sizes)),
+            Q("time_s", time.perf_counter() - t0)]
     for s in statuses:
         counts = Counter(names[int(c)] for c in ds[s].values.ravel())
-        rows[f"{s} counts"] = dict(sorted(counts.items()))
+        rows.append(Q(f"{s}_counts", dict(sorted(counts.items())), label=f"{s} counts"))
     if args.netcdf is not None:
-        rows["netcdf"] = to_netcdf(ds, args.netcdf)
-    emit(args, f"Sweep {kind!r} (K={args.K:g})", rows)
+        rows.append(Q("netcdf", to_netcdf(ds, args.netcdf)))
+    axes = ", ".join(f"{d} = {_span(ds[d].values)}" for d in ds.sizes if d in ds.coords)
+    emit(args, f"Sweep {kind!r} over {axes} (K={args.K:g}; scaled units)", rows)
     return 0
+
+
+def _span(values: Any) -> str:
+    """The swept values of one axis, as 'a ... b (n values)' or the single value."""
+    v = [float(x) for x in values]
+    return f"{v[0]:.6g}" if len(v) == 1 else f"{min(v):.6g} ... {max(v):.6g} ({len(v)} values)"
 
 
 def run_plot(args: argparse.Namespace) -> int:

@@ -26,7 +26,7 @@ from tendril._validate import ConvergenceError, ParameterError, Status, check_re
 
 from ._record import Row, as_state, assemble, failure_text, member_at, raise_if
 from .branch import Branch, SpecialPoint
-from .newton import correct
+from .newton import correct, dense
 from .problem import DEFAULT_NATURAL, ContinuationProblem, NaturalSettings, _check_int
 
 __all__ = ["natural", "follow", "Failure", "FollowResult"]
@@ -56,7 +56,7 @@ def _vertical(problem: ContinuationProblem, r: Row, theta: float) -> float:
     n = r.u.size
     Fu, Fp = problem.derivatives(r.u, r.p)
     s = np.sqrt(np.append(np.full(n, (1.0 - theta) / n), theta))
-    y = np.linalg.svd(np.column_stack([Fu, Fp]) / s)[2][-1]
+    y = np.linalg.svd(np.column_stack([dense(Fu), Fp]) / s)[2][-1]
     return float(abs(y[n]) / np.linalg.norm(y))
 
 

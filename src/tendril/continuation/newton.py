@@ -7,6 +7,13 @@ Each linear system is factored once by LU (LAPACK getrf), which also gives the s
 determinant (the test function of branch points, Govaerts 2000, section 4.1) and a condition
 estimate (gecon) that tells a singular matrix.  The corrector never raises for a numerical failure:
 it returns the :class:`~tendril._validate.Status`.
+
+When the problem's F_u is a ``scipy.sparse`` matrix (a discretised boundary value problem: block
+banded), the bordered matrices are assembled sparse and factored by SuperLU
+(``scipy.sparse.linalg.splu``, P_r J P_c = L U with unit-diagonal L), the sign of the determinant
+is sign(prod diag U) times the parities of the two permutations, and the condition estimate is
+1 / (||J||_1 ||J^-1||_1) with Higham's block 1-norm estimate of the inverse
+(``scipy.sparse.linalg.onenormest``, the estimator gecon uses too).
 """
 
 from __future__ import annotations
@@ -24,7 +31,7 @@ from tendril._validate import Status
 if TYPE_CHECKING:
     from .problem import ContinuationProblem
 
-__all__ = ["NewtonResult", "Factored", "factor", "correct"]
+__all__ = ["NewtonResult", "Factored", "SparseFactored", "factor", "bordered", "dense", "correct"]
 
 Array = NDArray[np.float64]
 
@@ -67,11 +74,96 @@ class Factored:
         return np.asarray(lu_solve((self.lu, self.piv), self.row_scale * b, check_finite=False), dtype=float)
 
 
-def factor(J: Array, *, equilibrate: bool = False) -> Factored | None:
+class SparseFactored:
+    """A SuperLU factorisation of D J for a sparse J, with the same fields as :class:`Factored`
+    (``sign`` of det(J), ``rcond`` estimated, ``row_scale`` D) and :meth:`solve`."""
+
+    def __init__(self, lu: Any, sign: float, rcond: float, row_scale: Array) -> None:
+        self.lu, self.sign, self.rcond, self.row_scale = lu, sign, rcond, row_scale
+
+    @property
+    def signed_rcond(self) -> float:
+        return self.sign * self.rcond
+
+    def solve(self, b: Array) -> Array:
+        return np.asarray(self.lu.solve(self.row_scale * b), dtype=float)
+
+
+def _parity(perm: Array) -> float:
+    """The sign of a permutation (given as an index array): (-1)^(n - number of cycles)."""
+    perm = np.asarray(perm)
+    seen = np.zeros(perm.size, dtype=bool)
+    cycles = 0
+    for start in range(perm.size):
+        if not seen[start]:
+            cycles += 1
+            j = start
+            while not seen[j]:
+                seen[j] = True
+                j = perm[j]
+    return -1.0 if (perm.size - cycles) % 2 else 1.0
+
+
+def _factor_sparse(J: Any, equilibrate: bool) -> SparseFactored | None:
+    from scipy.sparse import diags
+    from scipy.sparse.linalg import LinearOperator, onenormest, splu
+
+    J = J.tocsc()
+    if not np.all(np.isfinite(J.data)):
+        return None
+    n = J.shape[0]
+    scale = np.ones(n)
+    if equilibrate:
+        top = np.asarray(abs(J).max(axis=1).todense()).ravel()
+        if np.any(top == 0.0):
+            return None
+        scale = 1.0 / top
+        J = (diags(scale) @ J).tocsc()
+    try:
+        lu = splu(J)
+    except RuntimeError:  # "Factor is exactly singular"
+        return None
+    d = lu.U.diagonal()
+    if np.any(d == 0.0) or not np.all(np.isfinite(d)):
+        return None
+    sign = float(np.prod(np.sign(d))) * _parity(lu.perm_r) * _parity(lu.perm_c)
+    inv = LinearOperator((n, n), matvec=lu.solve, rmatvec=lambda b: lu.solve(b, trans="T"), dtype=float)
+    norm1 = float(abs(J).sum(axis=0).max())
+    inv1 = float(onenormest(inv)) if n > 4 else float(np.abs(lu.solve(np.eye(n))).sum(axis=0).max())
+    rcond = 1.0 / (norm1 * inv1) if norm1 > 0 and inv1 > 0 and math.isfinite(inv1) else 0.0
+    if not rcond > n * _EPS:
+        return None
+    return SparseFactored(lu, sign, rcond, scale)
+
+
+def dense(A: Any) -> Array:
+    """A as a dense float array (sparse matrices converted)."""
+    return np.asarray(A.toarray() if hasattr(A, "toarray") else A, dtype=float)
+
+
+def bordered(Fu: Any, Fp: Array, row: Array) -> Any:
+    """The (n+1) x (n+1) matrix [[F_u, F_p], [row]]: dense, or sparse (CSC) when F_u is sparse."""
+    n = Fp.size
+    if hasattr(Fu, "tocsc"):
+        from scipy.sparse import bmat, csc_matrix
+
+        return bmat([[Fu, csc_matrix(Fp.reshape(n, 1))], [csc_matrix(row[None, :n]), csc_matrix(row[None, n:])]],
+                    format="csc")
+    J = np.empty((n + 1, n + 1))
+    J[:n, :n] = Fu
+    J[:n, n] = Fp
+    J[n] = row
+    return J
+
+
+def factor(J: Any, *, equilibrate: bool = False) -> Factored | SparseFactored | None:
     """LU of the square matrix J, or None when J is singular to working precision (a zero pivot or a
-    reciprocal condition number below n eps) or not finite."""
+    reciprocal condition number below n eps) or not finite.  A sparse J is factored by SuperLU
+    (:class:`SparseFactored`)."""
     from scipy.linalg import LinAlgWarning, get_lapack_funcs, lu_factor
 
+    if hasattr(J, "tocsc"):
+        return _factor_sparse(J, equilibrate)
     if not np.all(np.isfinite(J)):
         return None
     n = J.shape[0]
@@ -135,10 +227,7 @@ def correct(
             J, rhs = Fu, -F
         else:
             w, x_ref = border
-            J = np.empty((n + 1, n + 1))
-            J[:n, :n] = Fu
-            J[:n, n] = Fp
-            J[n] = w
+            J = bordered(Fu, Fp, w)
             rhs = -np.append(F, float(w @ (x - x_ref)))
         lu = factor(J, equilibrate=True)
         if lu is None:

@@ -37,7 +37,7 @@ from tendril._validate import ConvergenceError, ParameterError, Status, check_re
 
 from ._record import Row, as_state, assemble, check_direction, failure_text, member_at, raise_if
 from .branch import Branch, SpecialPoint
-from .newton import correct, factor
+from .newton import bordered, correct, dense, factor
 from .problem import DEFAULT_PALC, ContinuationProblem, PALCSettings
 
 __all__ = ["palc", "switch_branch"]
@@ -73,7 +73,7 @@ def _null_pair(problem: ContinuationProblem, norm: _Norm, x: Array) -> tuple[Arr
     space at a regular point; both do at a simple branch point."""
     n = x.size - 1
     Fu, Fp = problem.derivatives(x[:n], x[n])
-    A = np.column_stack([Fu, Fp]) / norm.s
+    A = np.column_stack([dense(Fu), Fp]) / norm.s
     vh = np.linalg.svd(A)[2]
     return vh[-2] / norm.s, vh[-1] / norm.s
 
@@ -84,11 +84,7 @@ def _tangent(problem: ContinuationProblem, norm: _Norm, x: Array, ref: Array) ->
     matrix is singular (on a branch point) the tangent is ``ref`` and the branch-point test 0."""
     n = x.size - 1
     Fu, Fp = problem.derivatives(x[:n], x[n])
-    J = np.empty((n + 1, n + 1))
-    J[:n, :n] = Fu
-    J[:n, n] = Fp
-    J[n] = norm.w * ref
-    lu = factor(J)
+    lu = factor(bordered(Fu, Fp, norm.w * ref))
     if lu is None:
         return ref.copy(), float(ref[n]), 0.0
     e = np.zeros(n + 1)

@@ -37,7 +37,8 @@ class ContinuationProblem:
     """F(u, p) = 0 with u in R^n and a scalar parameter p.
 
     ``residual(u, p)`` returns F (shape (n,)); ``jacobian(u, p)`` returns (F_u, F_p) of shapes (n, n)
-    and (n,) (None: finite differences, ``fd`` = "central" or "forward"); ``monitor(u, p)`` returns
+    and (n,) (None: finite differences, ``fd`` = "central" or "forward"; F_u may be a
+    ``scipy.sparse`` matrix: the linear systems are then solved by sparse LU, SuperLU); ``monitor(u, p)`` returns
     the quantities recorded at each point of a branch (a mapping name -> float); ``parameter`` names
     p in tables and messages; ``member(u, p)`` builds a solution object of the caller's own kind,
     on demand (``branch[i]``).
@@ -70,13 +71,17 @@ class ContinuationProblem:
                                  "R^n x R to R^n")
         return r
 
-    def derivatives(self, u: Array, p: float, F0: Array | None = None) -> tuple[Array, Array]:
+    def derivatives(self, u: Array, p: float, F0: Array | None = None) -> tuple[Any, Array]:
         """(F_u, F_p) at (u, p): from ``jacobian`` or by finite differences (``F0`` = F(u, p) saves
-        one evaluation for forward differences)."""
+        one evaluation for forward differences).  A sparse F_u (any ``scipy.sparse`` matrix or
+        array) is returned as a CSC matrix; otherwise F_u is a dense array."""
         n = u.size
         if self.jacobian is not None:
             Fu_raw, Fp_raw = self.jacobian(u, float(p))
-            Fu = np.asarray(Fu_raw, dtype=float)
+            if _is_sparse(Fu_raw):  # kept sparse (CSC): the corrector then factors by SuperLU
+                Fu = Fu_raw.tocsc().astype(float)
+            else:
+                Fu = np.asarray(Fu_raw, dtype=float)
             Fp = np.asarray(Fp_raw, dtype=float).reshape(-1)
             if Fu.shape != (n, n) or Fp.shape != (n,):
                 raise ParameterError(f"jacobian(u, p) returned shapes {Fu.shape} and {Fp.shape}; expected "
@@ -102,6 +107,11 @@ class ContinuationProblem:
                 assert base is not None
                 J[:, j] = (fp - base) / hp
         return J[:, :n], J[:, n]
+
+
+def _is_sparse(a: Any) -> bool:
+    """Whether ``a`` is a scipy.sparse matrix or array (without importing scipy.sparse for dense input)."""
+    return type(a).__module__.startswith("scipy.sparse")
 
 
 def _check_int(name: str, value: Any, lo: int) -> int:

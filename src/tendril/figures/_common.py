@@ -29,6 +29,7 @@ from .._version import __version__
 from ..geometry.frame import default_half_length
 from ..model.rod import Rod
 from .plotting import (
+    _POINTS_ATTR,
     LEFT_COLOR,
     PAPER_RC,
     RIGHT_COLOR,
@@ -213,6 +214,26 @@ def _handedness_key(fig: Any, x: float = 0.99, y: float = 0.02) -> None:
     """'right-handed' above 'left-handed', in the two rod colours, right-aligned at (x, y)."""
     fig.text(x, y, "right-handed\n", color=RIGHT_COLOR, ha="right", va="bottom", fontsize=7, linespacing=1.3)
     fig.text(x, y, "left-handed", color=LEFT_COLOR, ha="right", va="bottom", fontsize=7, linespacing=1.3)
+
+
+def _key_beside_rods(ax: Any, *, gap: float = 8.0) -> None:
+    """The handedness key next to the rods drawn in the 3-D axes ``ax`` (call after
+    :func:`finish_rod_axes`): right of the drawing, vertically centred on it, or left of it when
+    the drawing reaches the figure's right edge."""
+    from mpl_toolkits.mplot3d import proj3d
+
+    fig = ax.get_figure(root=True)
+    pts = getattr(ax, _POINTS_ATTR)
+    fig.draw_without_rendering()
+    xs, ys, _ = proj3d.proj_transform(pts[:, 0], pts[:, 1], pts[:, 2], ax.get_proj())
+    box = fig.transFigure.inverted().transform(ax.transData.transform(np.column_stack([xs, ys])))
+    (x0, y0), (x1, y1) = box.min(axis=0), box.max(axis=0)
+    dx = gap / 72.0 / fig.get_size_inches()[0]
+    right = x1 + dx < 0.86
+    x, ha = (x1 + dx, "left") if right else (x0 - dx, "right")
+    y = 0.5 * (y0 + y1)
+    fig.text(x, y, "right-handed\n", color=RIGHT_COLOR, ha=ha, va="center", fontsize=7, linespacing=1.3)
+    fig.text(x, y, "\nleft-handed", color=LEFT_COLOR, ha=ha, va="center", fontsize=7, linespacing=1.3)
 
 
 def _stacked_rods(fig: Any, shapes: Sequence[Any], labels: Sequence[str], *, diameter: float, gap: float,

@@ -67,14 +67,14 @@ def _nf_grid(approx: Any, quick: bool) -> np.ndarray:
 @_figure
 def figure_15(*, quick: bool = False) -> tuple[Any, FigureData]:
     """Fig. 15: the symmetric normal form against the exact helices (K = 2, Lambda = 1,
-    Gamma = 3/4). (a) The heteroclinic orbits (109)-(112) (ERRATA 22) mapped back to curvature and
+    Gamma = 3/4). (a) The heteroclinic orbits (109)-(112) (docs/errata.md item 22) mapped back to curvature and
     twist density for mu = -0.1, -0.05, -0.01, exact helices (stars), normal-form fixed points
     mapped back (circles), the ellipse (50) dashed; (b) the curve of mapped-back normal-form fixed
     points (solid) against the ellipse of exact helices (dashed), mu in [-0.4, 0)."""
     nf = _need("normal_form", ["approximate_perversion"], 15)
     rod = NF_ROD
     data = FigureData(15, "Normal form against exact fixed points, symmetric case", _rod_params(rod), [
-        "scaled units with K = 2 (length L, curvature 1/L)", "orbits: NUMERICS.md steps 1-5 (ERRATA 20, 22)"])
+        "scaled units with K = 2 (length L, curvature 1/L)", "orbits: docs/numerics.md steps 1-5 (docs/errata.md item 20, 22)"])
     fig = _new_figure(TWO_COL, 2.9, layout="constrained")
     axa, axb = fig.subplots(1, 2)
     ek, et = ellipse_points(rod, 2000)
@@ -110,9 +110,11 @@ def figure_15(*, quick: bool = False) -> tuple[Any, FigureData]:
         ax.set_ylabel(r"twist density $\kappa_3$ [$1/L$]")
         _panel_label(ax, lab)
     axa.legend(loc="center right", fontsize=6.5)
-    axb.legend(loc="lower right", fontsize=6.5)
-    axb.text(0.97, 0.5, "stars: exact helices\ncircles: normal form", transform=axb.transAxes, ha="right",
-             va="center", fontsize=6.5)
+    # (b): the markers join the legend, placed in the empty right half at mid height (the curve ends
+    # lower right, where the legend used to cover it)
+    axb.plot([], [], "*", color="k", ms=6, label="exact helices")
+    axb.plot([], [], "o", mfc="none", mec="k", ms=4.5, label="normal-form fixed points")
+    axb.legend(loc="center right", fontsize=6.5)
     fig.suptitle(r"Centre-manifold orbits and exact helices, $K=2,\ \Lambda=1,\ \Gamma=3/4$", fontsize=9)
     return fig, data
 
@@ -149,7 +151,7 @@ def figure_17(*, quick: bool = False) -> tuple[Any, FigureData]:
     a = nf.approximate_perversion(rod, mu=mu, method="normal-form")
     data = FigureData(17, "A heteroclinic orbit of the normal form, asymmetric case",
                       _rod_params(rod) | {"mu": mu},
-                      ["scaled units with K = 2", "orbit (117) mapped back (NUMERICS.md steps 1-5)"])
+                      ["scaled units with K = 2", "orbit (117) mapped back (docs/numerics.md steps 1-5)"])
     fig = _new_figure(ONE_COL + 0.3, 2.9, layout="constrained")
     ax = fig.add_subplot()
     ek, et = ellipse_points(rod, 2000)
@@ -158,11 +160,11 @@ def figure_17(*, quick: bool = False) -> tuple[Any, FigureData]:
     curv, tw = _orbit_data(data, a, _nf_grid(a, quick), "normal-form orbit", mu=a.mu)
     ax.plot(curv, tw, color="k", lw=1.2, label=r"orbit (117), $\mu=-0.1$")
     _fixed_points(ax, data, a, label=True)
-    ax.set_xlim(0.0, 0.26)
     ax.set_ylim(-0.85, 0.85)
     ax.set_xlabel(r"curvature $\sqrt{\kappa_1^2+\kappa_2^2}$ [$1/L$]")
     ax.set_ylabel(r"twist density $\kappa_3$ [$1/L$]")
-    ax.legend(loc="center left", fontsize=6.5)
+    ax.set_xlim(0.0, 0.36)  # room right of the orbit for the legend, off the data
+    ax.legend(loc="center right", fontsize=6.5)
     ax.set_title(r"$K=2,\ \Lambda=0.5,\ \Gamma=0.75,\ \mu=-0.1$", fontsize=8)
     return fig, data
 
@@ -209,7 +211,7 @@ def _psi_tilde(rod: Rod, mu: float) -> float:
 def figure_18(*, quick: bool = False) -> tuple[Any, FigureData]:
     """Fig. 18: dynamics of the normal form (135)-(137) on the level sets S_C of (142) for four C:
     -psi~^2 < C < 0 (four fixed points), C = 0, 0 < C < C~ (two fixed points) and the heteroclinic
-    level C = C~ of (143)-(144) (ERRATA 29), projected on the (x, y = x') plane; psi~ from (132),
+    level C = C~ of (143)-(144) (docs/errata.md item 29), projected on the (x, y = x') plane; psi~ from (132),
     (134) at mu = -0.1, K = 1, Lambda = 1, Gamma = 3/4.  Bold: homoclinic and heteroclinic
     orbits; thin: periodic orbits; filled dots: saddles; open circles: centres."""
     z3 = _need("zeta3", ["phase_portrait", "heteroclinic_level"], 18)
@@ -277,7 +279,7 @@ def figure_19(*, quick: bool = False) -> tuple[Any, FigureData]:
     pair = z3.homoclinic_pair(rod, NF6_MU)
     data = FigureData(19, "A pair of homoclinic orbits of the normal form and their filaments",
                       _rod_params(rod) | {"mu": NF6_MU, "D": ROD_DIAMETER}, [
-                          _UNITS, "orbits mapped back by (133)-(134), (125), (123) and S (ERRATA 24)",
+                          _UNITS, "orbits mapped back by (133)-(134), (125), (123) and S (docs/errata.md item 24)",
                           "filaments: rotated rigidly so that the chord between their ends is the e3 axis "
                           "(the approximate orbit's force is not exactly constant, so its own axis bends "
                           "slightly)"])
@@ -302,9 +304,8 @@ def figure_19(*, quick: bool = False) -> tuple[Any, FigureData]:
     axa.set_ylim(-0.75, 0.75)
     axa.set_xlabel(r"curvature $\sqrt{\kappa_1^2+\kappa_2^2}$ [$1/L$]")
     axa.set_ylabel(r"twist density $\kappa_3$ [$1/L$]")
-    axa.legend(loc="upper right", fontsize=6.5)
-    axa.text(0.24, -0.05, "dots: end helices;\neach orbit runs out\nand back along\nits curve", fontsize=6.5,
-             va="center")
+    axa.plot([], [], "o", color="k", ms=4, label="end helix (each orbit runs\nout and back along its curve)")
+    axa.legend(loc="center right", fontsize=6)  # the empty middle right, off the ellipse and the orbits
     _panel_label(axa, "(a)")
     rect = [0.44, 0.05, 0.5, 0.85]
     ax3 = fig.add_axes(rect, projection="3d")

@@ -12,9 +12,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._io import write_text_atomic
+from .._validate import ParameterError
 from ..geometry.frame import default_half_length, rod_shape
 from ..geometry.thickness import max_diameter
-from ..helices.equilibria import asymptotic_helix, ellipse_points, tension_of_kappa
+from ..helices.equilibria import T_star, asymptotic_helix, ellipse_points, tension_of_kappa
 from ..model.rod import Rod
 from ..model.solution import RodSolution
 from ..orbits.base import RodOrbit
@@ -27,6 +29,7 @@ from ._common import (
     FigureData,
     _figure,
     _handedness_key,
+    _key_beside_rods,
     _need,
     _new_figure,
     _orbit_data,
@@ -37,7 +40,7 @@ from ._common import (
     _shape_series,
     _stacked_rods,
 )
-from .plotting import PAPER_RC, finish_rod_axes, orbit_projection, plot_ellipse, plot_rods
+from .plotting import PAPER_RC, finish_rod_axes, orbit_projection, plot_rods
 
 
 class _StraightOrbit(RodSolution):
@@ -211,40 +214,145 @@ def figure_22(*, quick: bool = False) -> tuple[Any, FigureData]:
 def perversion_picture(orbit: RodOrbit, out_dir: str | Path, *, stem: str = "perversion",
                        diameter: float = ROD_DIAMETER) -> tuple[Path, Path]:
     """Draw one computed perversion: the rod as a shaded tube (right-handed part red, left-handed
-    blue), its orbit in the curvature-twist plane with the ellipse (50) and the helices X+-, and
-    curvature and twist density against arclength.  Writes ``stem``.png and ``stem``.pdf
-    atomically into ``out_dir`` and returns their paths."""
+    blue) in an oblique view and along its axis, with the colour key beside it; its orbit in the
+    curvature-twist plane with the ellipse (50) and the helices X+-; and curvature and twist density
+    against arclength (legends above the panels).  ``diameter`` is the drawn rod's, in the rod's
+    length unit.  A rod with SI scales (:meth:`tendril.Rod.from_material`) is labelled in mm, 1/m
+    and N.  Writes ``stem``.png and ``stem``.pdf atomically into ``out_dir`` and returns their paths."""
     import matplotlib
 
     h = orbit.helix
+    r = orbit.rod
     s_orbit = _orbit_grid(orbit)
     S = default_half_length(orbit, 3.0)
     out = Path(out_dir)
+    # the printed units: the rod's own (L, 1/L) or, with SI scales, mm and 1/m
+    mm = None if r.scales is None else 1e3 * r.scales.length_m
+    ln, cu = ("L", "1/L") if mm is None else ("mm", "1/m")
+    to_len = 1.0 if mm is None else mm
+    to_curv = 1.0 if mm is None else 1e3 / mm
+    bar = 5.0 if mm is None else float(10.0 ** round(math.log10(5.0 * mm))) / mm
     with matplotlib.rc_context(PAPER_RC):
-        fig = _new_figure(TWO_COL, 3.6)
-        ax3 = fig.add_axes([0.0, 0.62, 1.0, 0.32], projection="3d")
-        plot_rods([rod_shape(orbit, _ring_grid(orbit, S, False, diameter))], diameter, ax3)
-        finish_rod_axes(ax3, rect=[0.0, 0.62, 1.0, 0.32], scale_bar=5.0, scale_label="5 L")
-        _handedness_key(fig, x=0.99, y=0.60)
+        fig = _new_figure(TWO_COL, 3.8)
+        rect = [0.0, 0.63, 0.72, 0.31]
+        shape = rod_shape(orbit, _ring_grid(orbit, S, False, diameter))
+        ax3 = fig.add_axes(rect, projection="3d")
+        plot_rods([shape], diameter, ax3)
+        finish_rod_axes(ax3, rect=rect, scale_bar=bar, scale_label=f"{bar * to_len:g} {ln}")
+        _key_beside_rods(ax3)
+        # second view, along the helix axis: the coils as circles, also where the pitch is many radii
+        end = [0.86, 0.66, 0.13, 0.27]
+        ax_end = fig.add_axes(end, projection="3d")
+        plot_rods([shape], diameter, ax_end, horizontal=False, elev=90.0, azim=-90.0)
+        finish_rod_axes(ax_end, rect=end, pad=2.0)
+        fig.text(end[0] + 0.5 * end[2], end[1] - 0.01, "along the axis", ha="center", va="top", fontsize=7)
         curv, tw = orbit_projection(orbit, s_orbit)
-        a = fig.add_axes([0.08, 0.12, 0.38, 0.44])
-        plot_ellipse(orbit.rod, a, color="0.5", ls="--", lw=0.8, label="ellipse (50)")
-        a.plot(curv, tw, color="k", lw=1.1, label="perversion")
-        a.plot([h.curvature] * 2, [h.torsion, -h.torsion], "*", color="k", ms=7, label=r"helices $X_\pm$")
-        a.set_xlabel(r"curvature $\sqrt{\kappa_1^2+\kappa_2^2}$ [$1/L$]")
-        a.set_ylabel(r"twist density $\kappa_3$ [$1/L$]")
-        a.legend(fontsize=6, loc="center right")
-        b = fig.add_axes([0.58, 0.12, 0.39, 0.44])
+        a = fig.add_axes([0.08, 0.11, 0.38, 0.40])
+        ek, et = ellipse_points(r, 400)
+        a.plot(ek * to_curv, et * to_curv, color="0.5", ls="--", lw=0.8, label="ellipse (50)")
+        a.plot(curv * to_curv, tw * to_curv, color="k", lw=1.1, label="perversion")
+        a.plot([h.curvature * to_curv] * 2, [h.torsion * to_curv, -h.torsion * to_curv], "*", color="k", ms=7,
+               label=r"helices $X_\pm$")
+        a.set_xlabel(rf"curvature $\sqrt{{\kappa_1^2+\kappa_2^2}}$ [${cu}$]")
+        a.set_ylabel(rf"twist density $\kappa_3$ [${cu}$]")
+        # legends above the panels, never on the data (whatever the tension)
+        a.legend(fontsize=6, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, frameon=False, borderaxespad=0.2)
+        b = fig.add_axes([0.58, 0.11, 0.39, 0.40])
         win = np.abs(s_orbit) <= S
-        b.plot(s_orbit[win], curv[win], color="k", lw=1.0, label="curvature")
-        b.plot(s_orbit[win], tw[win], color="0.45", lw=1.0, ls="-.", label=r"twist density $\kappa_3$")
+        b.plot(s_orbit[win] * to_len, curv[win] * to_curv, color="k", lw=1.0, label="curvature")
+        b.plot(s_orbit[win] * to_len, tw[win] * to_curv, color="0.45", lw=1.0, ls="-.",
+               label=r"twist density $\kappa_3$")
         b.axhline(0.0, color="0.8", lw=0.5)
-        b.set_xlabel(r"arclength $s$ [$L$]")
-        b.legend(fontsize=6, loc="center right")
-        r = orbit.rod
-        fig.text(0.5, 0.995, rf"Perversion at $T={h.tension:.4g}$ ($\mu={h.mu:.3g}$), $K={r.K:g}$, "
-                 rf"$\Lambda={r.Lambda:g}$, $\Gamma={r.Gamma:g}$; rod diameter {diameter:g} L",
-                 ha="center", va="top", fontsize=8)
+        b.set_xlabel(rf"arclength $s$ [{ln}]")
+        b.set_ylabel(f"[{cu}]")
+        b.legend(fontsize=6, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=False, borderaxespad=0.2)
+        if mm is None:
+            head = (rf"Perversion at $T={h.tension:.4g}$ ($\mu={h.mu:.3g}$), $K={r.K:g}$, $\Lambda={r.Lambda:g}$, "
+                    rf"$\Gamma={r.Gamma:g}$; rod diameter {diameter:g} L")
+        else:
+            head = (rf"Perversion at $T={r.si(h.tension, 'force'):.4g}$ N, ring radius {mm:.4g} mm, "
+                    rf"$\Lambda={r.Lambda:.3g}$, $\Gamma={r.Gamma:.3g}$; rod drawn {diameter * mm:.3g} mm thick")
+        fig.text(0.5, 0.995, head, ha="center", va="top", fontsize=8)
         png, pdf = out / f"{stem}.png", out / f"{stem}.pdf"
         _save(fig, png, pdf)
     return png, pdf
+
+
+# --- one rod from material data, for `tendril figures --E ... --curvature ...` ----------------------
+
+def rod_figure(rod: Rod, out_dir: str | Path, *, diameter: float | None = None, quick: bool = False) -> Any:
+    """Four panels for one rod built by :meth:`tendril.Rod.from_material`, in SI units: (a) the
+    asymptotic helices' curvature and torsion against the tension (50)-(52), with T* and Tc;
+    (b) the perversion spring (59)-(60), tension against the extension of one unstressed turn, and
+    its Hooke line; (c) the smallest tension before the helices of a rod of diameter D touch
+    (section 3.4), the wire's ``diameter`` (default its section's) marked; (d) the width of the
+    perversions of the family against the tension, both measures, self-intersecting members
+    marked.  Writes ``rod.png``, ``rod.pdf`` and ``rod.csv`` atomically; returns the
+    :class:`FigureResult` (number 0)."""
+    import time
+
+    import matplotlib
+
+    from ..helices import contact, springs
+    from ..orbits.family import perversion_family
+    from ._common import FigureResult
+
+    sc = rod.scales
+    if sc is None:
+        raise ParameterError("rod_figure needs a rod with SI scales; build it with Rod.from_material(...)")
+    t0 = time.perf_counter()
+    mm, N, per_m = 1e3 * sc.length_m, sc.force_N, 1.0 / sc.length_m
+    wire = sc.from_si(sc.section.diameter, "length") if diameter is None else diameter
+    data = FigureData(0, "One rod from material data (SI units)", _rod_params(rod) | {
+        "E": sc.E, "poisson": sc.poisson, "ring radius m": sc.length_m, "EI1": sc.EI1, "wire diameter m": wire * sc.length_m},
+        ["lengths in mm, curvatures in 1/m, forces in N", "extension d: axial separation of points one unstressed "
+         "turn (arclength 2 pi L) apart"])
+    Tc, Ts = rod.critical_tension, T_star(rod)
+    # the helpers broadcast (tendril.helices._broadcast); their annotations name the scalar case
+    T: Any = rod.critical_tension * np.linspace(0.002, 0.998, 60 if quick else 300)
+    h = asymptotic_helix(rod, T)
+    data.add("helices", T=T * N, kappa=h.curvature * per_m, tau=h.torsion * per_m)
+    d = springs.perversion_spring_extension(rod, T)
+    k = springs.perversion_hooke_constant(rod)
+    data.add("spring", T=T * N, extension=d * mm)
+    D: Any = np.geomspace(0.02, 3.0, 40 if quick else 160) * contact.critical_diameter(rod)
+    lim = contact.self_contact_limit(rod, D)
+    data.add("self-contact", D=D * mm, tension_min=lim.tension_min * N)
+    fam = perversion_family(rod, n=24 if quick else 80)
+    tb = fam.table
+    cross = tb["self_intersecting"] == 1.0
+    data.add("family", T=tb["T"] * N, width=tb["width"] * mm, width_smooth=tb["width_smooth"] * mm,
+             self_intersecting=tb["self_intersecting"])
+    with matplotlib.rc_context(PAPER_RC):
+        fig = _new_figure(TWO_COL, 4.8, layout="constrained")
+        (a, b), (c, e) = fig.subplots(2, 2)
+        a.plot(T * N, h.curvature * per_m, color="k", label=r"curvature $\kappa$")
+        a.plot(T * N, h.torsion * per_m, color="k", ls="--", label=r"torsion $\tau$")
+        for x, name, ls, side in ((Ts, "$T^*$", ":", -1), (Tc, "$T_c$", "--", 1)):
+            a.axvline(x * N, color="0.5", ls=ls, lw=0.8)
+            a.annotate(name, (x * N, 1.0), xycoords=("data", "axes fraction"), xytext=(2 * side, -2),
+                       textcoords="offset points", ha="left" if side > 0 else "right", va="top", fontsize=7)
+        a.set(xlabel="tension $T$ [N]", ylabel="[1/m]", xlim=(0.0, 1.12 * Tc * N))
+        b.plot(d * mm, T * N, color="k", label="perversion spring (60)")
+        b.plot(d * mm, k * d * N, color="0.5", ls="--",
+               label=f"Hooke: {rod.si(k, 'stiffness'):.4g} N/m per turn")
+        b.set(xlabel="extension $d$ of one turn [mm]", ylabel="tension $T$ [N]")
+        c.plot(D * mm, lim.tension_min * N, color="k", label="helices touch below")
+        c.axvline(wire * mm, color="C3", lw=0.9, label=f"this wire, {wire * mm:.3g} mm")
+        c.set(xlabel="rod diameter $D$ [mm]", ylabel="smallest tension [N]", xscale="log")
+        e.plot(tb["T"] * N, tb["width"] * mm, "k.", ms=3, label="1 % state distance")
+        e.plot(tb["T"] * N, tb["width_smooth"] * mm, color="C3", lw=1.1, label="from the decay rate")
+        e.plot(tb["T"][cross] * N, tb["width"][cross] * mm, "x", color="C0", ms=5,
+               label="centerline meets itself")
+        e.set(xlabel="tension $T$ [N]", ylabel="perversion width [mm]", yscale="log")
+        for ax, lab in ((a, "(a)"), (b, "(b)"), (c, "(c)"), (e, "(d)")):
+            ax.legend(fontsize=6, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=False,
+                      borderaxespad=0.2, title=lab, title_fontproperties={"weight": "bold", "size": 8},
+                      alignment="left")
+        fig.suptitle(f"E = {sc.E:.3g} Pa, poisson {sc.poisson:g}, ring radius {mm:.4g} mm, Lambda = {rod.Lambda:.3g}, "
+                     f"Gamma = {rod.Gamma:.3g}", fontsize=8)
+        out = Path(out_dir)
+        png, pdf, csv = out / "rod.png", out / "rod.pdf", out / "rod.csv"
+        _save(fig, png, pdf)
+    write_text_atomic(csv, data.to_csv())
+    return FigureResult(0, png, pdf, csv, time.perf_counter() - t0, data)

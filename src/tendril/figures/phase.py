@@ -4,10 +4,10 @@ failed points marked (x) where their status is not SUCCESS.  matplotlib is impor
 functions; without an Axes a new Figure is made that pyplot does not know (no global state).
 
 * :func:`plot_tstar`: T*/Tc over (Gamma, Lambda) (helix kind): where the tails of the perversion
-  stop oscillating (the eigenvalues at X+- turn real, ERRATA 9), as a fraction of Tc = K^2/Gamma.
+  stop oscillating (the eigenvalues at X+- turn real, docs/errata.md item 9), as a fraction of Tc = K^2/Gamma.
 * :func:`plot_contact_tension`: over (Gamma, D) (helix kind), the smallest tension at which the
   asymptotic helices X+- of a rod of diameter D are free of self-contact
-  (:func:`tendril.helices.contact.self_contact_limit`, section 3.4, ERRATA 16): consecutive
+  (:func:`tendril.helices.contact.self_contact_limit`, section 3.4, docs/errata.md item 16): consecutive
   cross-sections do not overlap (kappa <= 2/D, (72)) and consecutive turns do not touch
   ((80)-(83)).  It is a bound from the helices only: the core of the perversion is not checked.
   It does not depend on Lambda.

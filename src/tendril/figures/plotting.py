@@ -118,7 +118,7 @@ def plot_helices_vs_tension(helices: Sequence[Helix], quantity: str, ax: Axes | 
     return ax
 
 
-# --- self-contact (section 3.4, ERRATA 16) ------------------------------------------------------
+# --- self-contact (section 3.4, docs/errata.md item 16) ------------------------------------------------------
 
 def plot_contact_curve(D: float, ax: Axes | None = None, *, n: int = 400, tau_max: float | None = None,
                        label: str | None = None, **kw: Any) -> Axes:
@@ -225,7 +225,7 @@ def _shade(base: NDArray, normal: NDArray, view: NDArray, light: NDArray) -> NDA
 def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes3D | None = None, *,
               offsets: Sequence[ArrayLike] | None = None, horizontal: bool = True, sides: int = 14,
               colors: tuple[str, str] = (RIGHT_COLOR, LEFT_COLOR), elev: float = 0.0,
-              azim: float = -62.0) -> Axes3D:
+              azim: float = -38.0) -> Axes3D:
     """Draw rods (:class:`tendril.frame.Shape`, e.g. ``rod_shape(perversion, s)``) as shaded tubes
     of the given diameter, one ring per arclength point of the shape.
 
@@ -234,8 +234,10 @@ def plot_rods(rods: Sequence[Shape], diameter: float, ax: Axes3D | None = None, 
     (Blinn-Phong) and culled of faces turned away from the viewer; all faces go into one
     Poly3DCollection so that they are depth-sorted together.  With ``horizontal`` the helix axis e3
     is drawn along the screen's horizontal (drawn coordinates (z, x, y)); the default camera looks
-    at it from 28 degrees off the normal, at zero elevation, so that the axis stays horizontal and
-    the coils show; ``offsets`` shift each rod in drawn coordinates.  Call :func:`finish_rod_axes`
+    obliquely along the axis, 38 degrees from it (zero elevation, so that the axis stays horizontal):
+    each turn shows as an open loop (the circles as ellipses of axis ratio cos 38 = 0.79 against the
+    axis foreshortened to sin 38 = 0.62), so that a helix looks like a helix also where its pitch is
+    several radii, not the flat wave of a side view; ``offsets`` shift each rod in drawn coordinates.  Call :func:`finish_rod_axes`
     afterwards (equal aspect, orthographic camera, scale bar, zoom to fill).
     """
     from matplotlib.colors import to_rgb

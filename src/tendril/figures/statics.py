@@ -1,6 +1,6 @@
 """Section 3, statics: the helices and asymptotic helices of a perversion (Figs. 8, 9; sections
 3.1-3.2), the spring laws (Fig. 11; section 3.3) and the self-contact of helices (Figs. 12-14;
-section 3.4 and Appendix A, with ERRATA 16)."""
+section 3.4 and Appendix A, with docs/errata.md item 16)."""
 
 from __future__ import annotations
 
@@ -90,7 +90,7 @@ def figure_8(*, quick: bool = False) -> tuple[Any, FigureData]:
 @_figure
 def figure_9(*, quick: bool = False) -> tuple[Any, FigureData]:
     """Fig. 9: (a) curvature and (b) torsion of the asymptotic helices against T, from (50)-(52),
-    with T* (ERRATA 9) and T_c = K^2/Gamma marked (K = 1, Lambda = 1, Gamma = 3/4)."""
+    with T* (docs/errata.md item 9) and T_c = K^2/Gamma marked (K = 1, Lambda = 1, Gamma = 3/4)."""
     rod = PAPER_ROD
     Tc, Ts = rod.critical_tension, T_star(rod)
     n = 120 if quick else 600
@@ -101,7 +101,7 @@ def figure_9(*, quick: bool = False) -> tuple[Any, FigureData]:
     kap, tau = np.array([h.curvature for h in hs]), np.array([h.torsion for h in hs])
     data = FigureData(9, "Curvature and torsion of the asymptotic helices against the tension",
                       _rod_params(rod), [_UNITS, "from (50)-(52); T* from the discriminant of the spectrum "
-                                         "(ERRATA 9); T >= T_c: straight rod"])
+                                         "(docs/errata.md item 9); T >= T_c: straight rod"])
     data.add("asymptotic helix", T=T, kappa=kap, tau=tau)
     data.add("T_c = K^2/Gamma", T=Tc, kappa=0.0, tau=0.0)
     hs_star = asymptotic_helix(rod, Ts)
@@ -141,8 +141,8 @@ HELICAL_TAU0 = 0.25  # intrinsic twist of the helical spring of Fig. 11 (units o
 @_figure
 def figure_11(*, quick: bool = False) -> tuple[Any, FigureData]:
     """Fig. 11: the perversion spring (63) (dash-dot), the helical spring (69) (solid) and Hooke's
-    law (dashed), each tension over its small-load Hooke constant h (ERRATA 12: h = Gamma EI1 K^2;
-    ERRATA 14: h = EI1 (K^2 + tau0^2)^2/K^2), against the fractional extension."""
+    law (dashed), each tension over its small-load Hooke constant h (docs/errata.md item 12: h = Gamma EI1 K^2;
+    docs/errata.md item 14: h = EI1 (K^2 + tau0^2)^2/K^2), against the fractional extension."""
     rod = PAPER_ROD
     hrod = Rod(K=1.0, Lambda=1.0, Gamma=0.75, tau0=HELICAL_TAU0)
     n = 80 if quick else 400
@@ -157,7 +157,7 @@ def figure_11(*, quick: bool = False) -> tuple[Any, FigureData]:
     data = FigureData(11, "Spring laws: perversion (63), helical spring (69), Hooke's law", {
         "K": 1.0, "Gamma": rod.Gamma, "tau0 (helical spring)": HELICAL_TAU0, "h perversion": hp,
         "h helical": hh, "d0 helical": d0},
-        ["T/h: tension over the spring's Hooke constant (ERRATA 12, 14); d: fractional extension "
+        ["T/h: tension over the spring's Hooke constant (docs/errata.md item 12, 14); d: fractional extension "
          "(axial length over fully stretched length), helical spring d_hat = d - d0"])
     data.add("perversion (63)", d=d, T_over_h=tp)
     data.add("helical (69)", d=dh, T_over_h=th)
@@ -186,7 +186,7 @@ def figure_11(*, quick: bool = False) -> tuple[Any, FigureData]:
 @_figure
 def figure_12(*, quick: bool = False) -> tuple[Any, FigureData]:
     """Fig. 12: (a) the contact curve (82)-(83) with its valid branch xi' in (xi'_c, 2 pi) and the
-    branch of distance maxima (ERRATA 16), and kappa = 2/D (72); (b) the allowed helices shaded.
+    branch of distance maxima (docs/errata.md item 16), and kappa = 2/D (72); (b) the allowed helices shaded.
     Axes in kappa D and tau D (the curve scales with 1/D)."""
     D = 1.0
     n = 150 if quick else 600
@@ -194,7 +194,7 @@ def figure_12(*, quick: bool = False) -> tuple[Any, FigureData]:
     br = contact_branches(D, n)
     opt = optimal_helix(D)
     data = FigureData(12, "Allowed curvature and torsion of a helical rod of diameter D", {"D": D}, [
-        "axes kappa D and tau D (dimensionless); valid branch xi' in (xi'_c, 2 pi), ERRATA 16",
+        "axes kappa D and tau D (dimensionless); valid branch xi' in (xi'_c, 2 pi), docs/errata.md item 16",
         f"xi'_c = 4.493409458 (tan xi' = xi'); optimal helix at xi' = {opt.xi:.10g}"])
     for name, (xi, k, t) in br.items():
         data.add(f"contact curve, {name} branch", xi=xi, kappaD=k * D, tauD=t * D)
@@ -243,7 +243,7 @@ def figure_13(*, quick: bool = False) -> tuple[Any, FigureData]:
     n = 150 if quick else 600
     tau_top = 0.7
     data = FigureData(13, "Allowed region for four diameters and the ellipse of asymptotic helices",
-                      _rod_params(rod) | {"D0": D0}, [_UNITS, "D0 = (4 + Gamma tau_o^2)/(2K), ERRATA 16"])
+                      _rod_params(rod) | {"D0": D0}, [_UNITS, "D0 = (4 + Gamma tau_o^2)/(2K), docs/errata.md item 16"])
     ek, et = ellipse_points(rod, n, upper_only=True)
     data.add("ellipse (50)", kappa=ek, tau=et)
     fig = _new_figure(ONE_COL + 1.2, 2.8, layout="constrained")

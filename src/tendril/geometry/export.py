@@ -1,15 +1,21 @@
-"""3-D rods people can open: VTK PolyData polylines (ParaView) and tube meshes (OBJ, STL).
+"""3-D rods people can open: VTK polylines (ParaView) and tube meshes (OBJ, STL).
 
-* ``.vtp`` (VTK XML PolyData): the centerline as one polyline with point data radius (D/2),
-  arclength, curvature, twist density kappa3, Frenet torsion, handedness, and the vectors tangent
-  d3 and director d1; field data with the rod parameters, tension and diameter.  meshio (5.3)
-  writes VTK XML only as UnstructuredGrid (.vtu), not PolyData, so this small, fully specified
-  format is written here with NumPy (ASCII, full double precision).  In ParaView, the Tube
-  filter with "Vary Radius: By Absolute Scalar" on 'radius' draws the rod.
+* ``.vtu`` (VTK XML UnstructuredGrid, written by meshio): the centerline as line cells with the point
+  data below (meshio writes no field data); meshio reads it back and ParaView opens it.
+* ``.vtp`` (VTK XML PolyData): the same polyline with point data radius (D/2), arclength,
+  curvature, twist density kappa3, Frenet torsion, handedness, and the vectors tangent d3 and
+  director d1; field data with the rod parameters, tension and diameter.  Hand-written (ASCII,
+  full double precision, streamed): meshio writes and reads no PolyData, and VTK itself (the only
+  library that does) is a ~100 MB dependency for ~40 lines of a fully specified format; the test
+  reads it back with an XML parser.  In ParaView, the Tube filter with "Vary Radius: By Absolute
+  Scalar" on 'radius' draws the rod.
 * ``.obj`` / ``.stl``: the tube of :func:`tendril.mesh.tube_mesh`, written by trimesh (OBJ with
-  per-vertex normals referenced by the faces, for smooth shading in Blender; binary STL with facet
-  normals, for 3-D printing; capped ends make the STL solid watertight).
+  shared vertices, welded by trimesh, so the capped tube is a closed surface, and per-vertex
+  normals for smooth shading in Blender; binary STL with facet normals, for 3-D printing).
 
+``length_scale`` multiplies every length written (coordinates, radius, arclength; curvatures are
+divided by it): a rod in scaled units is written in metres with ``length_scale = L`` (the rod's
+``scales.length_m``) and in millimetres, the unit slicers expect, with ``1000 L``.
 All files are written atomically (:func:`tendril._io.atomic_path`).
 """
 
@@ -32,33 +38,23 @@ from .mesh import MAX_RINGS_PER_LENGTH, MAX_VERTICES, TubeMesh, _shape_of, tube_
 if TYPE_CHECKING:
     import trimesh
 
-__all__ = ["export_vtp", "export_obj", "export_stl", "FORMATS"]
+__all__ = ["export_vtp", "export_vtu", "export_obj", "export_stl", "FORMATS"]
 
-FORMATS = ("vtp", "obj", "stl")
+FORMATS = ("vtp", "vtu", "obj", "stl")
 
 
 def export_vtp(source: RodSolution | Shape, path: str | os.PathLike, *, diameter: float,
-               s: ArrayLike | None = None, points_per_length: float = 20.0) -> Path:
+               s: ArrayLike | None = None, points_per_length: float = 20.0, length_scale: float = 1.0) -> Path:
     """Write the centerline of ``source`` as a VTK PolyData polyline (.vtp); returns the path.
 
     ``s``: arclengths of the points (default: a Shape's own grid, or for an orbit
     ``points_per_length`` points per unit length, at most 1e4, over its core plus three helix turns
     each way); at most :data:`tendril.geometry.mesh.MAX_VERTICES` points, checked before any work.
     The file is written as it is formatted (streamed into its temporary), not built in memory first.
+    ``length_scale``: see the module docstring.
     """
-    D = check_real("diameter", diameter, lo=0.0)
-    if isinstance(source, Shape) or s is not None:
-        shape = _shape_of(source, s, None, 1, MAX_VERTICES, "points")
-    else:
-        ppl = check_real("points_per_length", points_per_length, lo=0.0, hi=MAX_RINGS_PER_LENGTH, hi_closed=True)
-        shape = _shape_of(source, None, ppl, 1, MAX_VERTICES, "points")
+    shape, point_data, field, L = _polyline(source, diameter, s, points_per_length, length_scale)
     n = shape.s.size
-    point_data: dict[str, NDArray] = {
-        "radius": np.full(n, 0.5 * D), "s": shape.s, "curvature": shape.curvature,
-        "twist_density": shape.twist_density, "torsion": shape.torsion,
-        "handedness": shape.handedness.astype(np.int32), "tangent": shape.tangent, "d1": shape.d[:, 0],
-    }
-    field = _field_data(shape, D)
     with atomic_path(path) as tmp, open(tmp, "w") as out:
         out.write('<?xml version="1.0"?>\n<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" '
                   'header_type="UInt64">\n  <PolyData>\n')
@@ -72,7 +68,7 @@ def export_vtp(source: RodSolution | Shape, path: str | os.PathLike, *, diameter
         for name, arr in point_data.items():
             _data_array(out, name, arr)
         out.write("      </PointData>\n      <Points>\n")
-        _data_array(out, "Points", shape.x)
+        _data_array(out, "Points", L * shape.x)
         out.write("      </Points>\n      <Lines>\n")
         _data_array(out, "connectivity", np.arange(n, dtype=np.int64))
         _data_array(out, "offsets", np.array([n], dtype=np.int64))
@@ -80,16 +76,57 @@ def export_vtp(source: RodSolution | Shape, path: str | os.PathLike, *, diameter
     return Path(path)
 
 
+def export_vtu(source: RodSolution | Shape, path: str | os.PathLike, *, diameter: float,
+               s: ArrayLike | None = None, points_per_length: float = 20.0, length_scale: float = 1.0) -> Path:
+    """Write the centerline of ``source`` as VTK XML UnstructuredGrid (.vtu) line cells with the point
+    data of :func:`export_vtp`, by meshio (binary, zlib); returns the path (arguments as
+    :func:`export_vtp`).  meshio 5 writes no VTK field data, so the rod parameters are only in the .vtp."""
+    shape, point_data, _, L = _polyline(source, diameter, s, points_per_length, length_scale)
+    try:
+        import meshio
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ImportError("VTU export needs meshio: pip install 'tendril-rods[export]'") from None
+    n = shape.s.size
+    lines = np.column_stack([np.arange(n - 1), np.arange(1, n)])
+    mesh = meshio.Mesh(L * shape.x, [("line", lines)], point_data=point_data)
+    with atomic_path(path) as tmp:
+        meshio.write(tmp, mesh, file_format="vtu")
+    return Path(path)
+
+
+def _polyline(source: RodSolution | Shape, diameter: float, s: ArrayLike | None, points_per_length: float,
+              length_scale: float) -> tuple[Shape, dict[str, NDArray], dict[str, float], float]:
+    """(shape, point data, field data, length scale) of a .vtp/.vtu polyline, lengths scaled."""
+    D = check_real("diameter", diameter, lo=0.0)
+    L = check_real("length_scale", length_scale, lo=0.0)
+    if isinstance(source, Shape) or s is not None:
+        shape = _shape_of(source, s, None, 1, MAX_VERTICES, "points")
+    else:
+        ppl = check_real("points_per_length", points_per_length, lo=0.0, hi=MAX_RINGS_PER_LENGTH, hi_closed=True)
+        shape = _shape_of(source, None, ppl, 1, MAX_VERTICES, "points")
+    n = shape.s.size
+    point_data: dict[str, NDArray] = {
+        "radius": np.full(n, 0.5 * D * L), "s": L * shape.s, "curvature": shape.curvature / L,
+        "twist_density": shape.twist_density / L, "torsion": shape.torsion / L,
+        "handedness": shape.handedness.astype(np.int32), "tangent": shape.tangent, "d1": shape.d[:, 0],
+    }
+    field = _field_data(shape, D * L) | {"length_scale": L}  # the diameter in the file's unit
+    return shape, point_data, field, L
+
+
 def export_obj(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
-               **mesh_options: Any) -> Path:
-    """Write the tube mesh of ``source`` as Wavefront OBJ with vertex normals; returns the path.
+               length_scale: float = 1.0, **mesh_options: Any) -> Path:
+    """Write the tube mesh of ``source`` as Wavefront OBJ with shared vertices and vertex normals
+    (a capped tube is watertight); returns the path.
 
     ``source`` is a ready :class:`tendril.mesh.TubeMesh`, or an orbit/Shape meshed by
     :func:`tendril.mesh.tube_mesh` with ``diameter`` and ``mesh_options`` (s, rings_per_length,
-    sides, caps, frame).
+    sides, caps, frame).  ``length_scale``: see the module docstring.
     """
     mesh = _mesh(source, diameter, mesh_options)
-    data = _trimesh(mesh).export(file_type="obj", include_normals=True, include_color=False,
+    tm = _trimesh(mesh, length_scale)
+    tm.merge_vertices(merge_norm=True, merge_tex=True)  # the caps' rim copies become the end rings' vertices
+    data = tm.export(file_type="obj", include_normals=True, include_color=False,
                                  include_texture=False, header=None, digits=12)
     if not isinstance(data, str):  # trimesh's export() may return str, bytes or dict; OBJ is text
         raise TypeError(f"trimesh exported OBJ as {type(data).__name__}, expected str")
@@ -99,11 +136,11 @@ def export_obj(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, 
 
 
 def export_stl(source: RodSolution | Shape | TubeMesh, path: str | os.PathLike, *, diameter: float | None = None,
-               **mesh_options: Any) -> Path:
+               length_scale: float = 1.0, **mesh_options: Any) -> Path:
     """Write the tube mesh of ``source`` as binary STL; returns the path (arguments as
     :func:`export_obj`)."""
     mesh = _mesh(source, diameter, mesh_options)
-    data = _trimesh(mesh).export(file_type="stl")
+    data = _trimesh(mesh, length_scale).export(file_type="stl")
     if not isinstance(data, bytes):  # trimesh's export() may return str, bytes or dict; binary STL is bytes
         raise TypeError(f"trimesh exported STL as {type(data).__name__}, expected bytes")
     with atomic_path(path) as tmp:
@@ -129,12 +166,13 @@ def _mesh(source: RodSolution | Shape | TubeMesh, diameter: float | None, option
     return tube_mesh(source, diameter, **options)
 
 
-def _trimesh(mesh: TubeMesh) -> trimesh.Trimesh:
+def _trimesh(mesh: TubeMesh, length_scale: float = 1.0) -> trimesh.Trimesh:
+    L = check_real("length_scale", length_scale, lo=0.0)
     try:
         import trimesh
     except ImportError:  # pragma: no cover - depends on the installation
-        raise ImportError("OBJ/STL export needs trimesh: pip install 'tendril[export]'") from None
-    return trimesh.Trimesh(vertices=mesh.vertices, faces=mesh.faces, vertex_normals=mesh.normals,
+        raise ImportError("OBJ/STL export needs trimesh: pip install 'tendril-rods[export]'") from None
+    return trimesh.Trimesh(vertices=L * mesh.vertices, faces=mesh.faces, vertex_normals=mesh.normals,
                            process=False, validate=False)
 
 

@@ -202,14 +202,19 @@ def _check_orbit(orbit: object) -> None:
 
 def arclength_grid(orbit: RodSolution, *, half_length: float | None = None, ds: float = 0.05,
                    turns: float = 3.0) -> NDArray:
-    """Uniform grid on [-S, S] with spacing at most ``ds`` (0 < ds <= 10), S = ``half_length`` or
-    :func:`default_half_length` (core plus ``turns`` helix turns); at most :data:`MAX_STEPS` points."""
+    """Uniform grid on [c - S, c + S] cut to the orbit's domain, with spacing at most ``ds``
+    (0 < ds <= 10): c = 0 on an infinite rod and the mid-point of a finite one (a clamped rod on
+    [0, L]), S = ``half_length`` or :func:`default_half_length` (core plus ``turns`` helix turns);
+    at most :data:`MAX_STEPS` points."""
     ds = check_real("ds", ds, lo=0.0, hi=10.0, hi_closed=True)
     S = default_half_length(orbit, turns) if half_length is None else check_real("half_length", half_length, lo=0.0)
-    n = max(math.ceil(2.0 * S / ds), 1) if math.isfinite(2.0 * S / ds) else math.inf
+    a, b = orbit.domain
+    c = 0.5 * (a + b) if math.isfinite(a) and math.isfinite(b) else 0.0
+    lo, hi = max(c - S, a), min(c + S, b)
+    n = max(math.ceil((hi - lo) / ds), 1) if math.isfinite((hi - lo) / ds) else math.inf
     check_size(f"arclength_grid with half-length {S:.6g} and ds = {ds:.6g}", n + 1, MAX_STEPS,
                "a larger ds or a shorter half_length")
-    return np.linspace(-S, S, int(n) + 1)
+    return np.linspace(lo, hi, int(n) + 1)
 
 
 def rod_shape(orbit: RodSolution, s: ArrayLike, *, max_step: float = DEFAULT_MAX_STEP, place: bool = True) -> Shape:

@@ -7,7 +7,7 @@ thickness of the curve (Gonzalez and Maddocks), i.e. when both
 * D is at most the smallest *double-critical* distance |x(s1) - x(s2)|: pairs of points, not
   neighbours along the rod, whose chord is normal to both tangents and where each point is a
   local minimum of the distance from the other (for a helix these are the points on consecutive
-  turns of (78)-(81); section 3.4 and ERRATA 16 give their closed form for helices only).
+  turns of (78)-(81); section 3.4 and docs/errata.md item 16 give their closed form for helices only).
 
 So D_max = min(2/max kappa, min double-critical distance).  Candidate pairs come from a k-d tree
 (``scipy.spatial.cKDTree``) on a grid along the centerline (:func:`tendril.frame.rod_shape`), are
@@ -17,7 +17,7 @@ dense centerline (:meth:`tendril.frame.Shape.interpolate`).
 
 A perversion's centerline is mirror-symmetric about the plane through x(0) normal to the axis, so
 wherever z(s) returns to 0 at s != 0 the points s and -s coincide: the rod passes through itself
-(for K = 1, Gamma = 0.75 once kappa > 0.954967; NUMERICS.md).  :func:`first_self_intersection`
+(for K = 1, Gamma = 0.75 once kappa > 0.954967; docs/numerics.md).  :func:`first_self_intersection`
 finds such crossings for any orbit as double-critical pairs at zero distance.
 """
 
@@ -39,7 +39,7 @@ from ..model.solution import RodSolution
 from .frame import MAX_STEPS, Shape, default_half_length, rod_shape
 
 __all__ = ["Contact", "Thickness", "SelfIntersection", "double_critical_pairs", "max_diameter",
-           "first_self_intersection", "MIN_WINDOW"]
+           "first_self_intersection", "core_self_intersects", "MIN_WINDOW"]
 
 #: Shortest arclength window searched (a shorter one has no room for a contact, and its grid steps
 #: are too fine for the interpolant).
@@ -144,6 +144,25 @@ def first_self_intersection(orbit: RodSolution, s_range: tuple[float, float] | N
         return None
     c = min(hits, key=lambda c: max(abs(c.s1), abs(c.s2)))
     return SelfIntersection(s1=c.s1, s2=c.s2, point=0.5 * (c.x1 + c.x2), distance=c.distance)
+
+
+def core_self_intersects(orbit: RodSolution, *, ds: float = 0.05) -> bool:
+    """Whether the centerline of a reversible (R1-symmetric) orbit passes through itself at a
+    symmetric pair s, -s: the flag of the family table, without integrating the frame.
+
+    The centerline of an R1-symmetric connection is mirror-symmetric about the plane through x(0)
+    normal to the axis e3 = F/|F| (docs/numerics.md), so x(-s) = x(s) exactly when x(s) lies in
+    that plane, i.e. when the axial advance z(s) - z(0) = int_0^s d3.e3 = int_0^s F3/T (F3 is even
+    in s) returns to 0 for some s > 0.  z is integrated (trapezoids on a grid ``ds``) over the core
+    (``core_half_length``, half the width) plus two helix turns (on the helices z only grows).  A
+    crossing at an unsymmetric pair is not seen; :func:`first_self_intersection` finds every
+    crossing (and integrates the frame: several times slower)."""
+    ds = check_real("ds", ds, lo=0.0, hi=1.0, hi_closed=True)
+    S = float(orbit.core_half_length) + 2.0 * float(orbit.turn_length)
+    s = np.linspace(0.0, S, max(32, math.ceil(S / ds)) + 1)
+    F3 = orbit.evaluate(s)[:, 2]
+    z = np.concatenate([[0.0], np.cumsum(0.5 * (F3[1:] + F3[:-1]) * np.diff(s))])
+    return bool(np.any(z[2:] <= 0.0))
 
 
 def double_critical_pairs(shape: Shape, radius: float, *, max_refine: int = 24) -> list[Contact]:

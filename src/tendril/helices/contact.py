@@ -1,9 +1,9 @@
-"""Self-contact limits of helices (section 3.4, corrected by ERRATA 16).
+"""Self-contact limits of helices (section 3.4, corrected by docs/errata.md item 16).
 
 Two constraints for a rod of diameter D: consecutive cross-sections do not overlap,
 kappa <= 2/D (72), and consecutive turns do not intersect.  A point and its closest point on the
 next turn satisfy (80)-(81) with xi' = lambda xi; only the branch xi' in (xi'_c, 2 pi),
-tan xi'_c = xi'_c, consists of distance minima (ERRATA 16); on it (82)-(83) give the helices whose
+tan xi'_c = xi'_c, consists of distance minima (docs/errata.md item 16); on it (82)-(83) give the helices whose
 turns touch.  The optimal helix is the corner where that branch meets kappa = 2/D; the critical
 diameter D0 = (4 + Gamma tau_o^2)/(2K), tau_o = D tau at the corner, separates turn contact
 (D < D0) from the curvature bound (D > D0) for the asymptotic helices of a perversion.
@@ -22,6 +22,7 @@ from scipy.optimize import brentq
 from .._frozen import immutable
 from .._validate import ParameterError, check_real
 from ..model.rod import Rod, check_rod
+from ._broadcast import broadcasting
 from .equilibria import _newton_bracketed, tension_of_kappa
 
 __all__ = ["XI_C", "contact_curve", "turn_contact_distance", "is_admissible", "OptimalHelix",
@@ -35,7 +36,7 @@ _RATIO_MAX = -math.sin(XI_C) / XI_C  # largest tau^2/kappa^2 with a distance min
 def contact_curve(D: float, xi: ArrayLike) -> tuple[NDArray, NDArray]:
     """(kappa, tau >= 0) of helices with touching turns, eqs. (82)-(83).
 
-    The valid branch is xi' in (xi'_c, 2 pi) (ERRATA 16); (pi, xi'_c) is the branch of distance
+    The valid branch is xi' in (xi'_c, 2 pi) (docs/errata.md item 16); (pi, xi'_c) is the branch of distance
     maxima.  Written in eps = 2 pi - xi' (sin xi' = -sin eps, 1 - cos xi' = 2 sin^2(eps/2)) so that
     nothing cancels as xi' -> 2 pi, the loose coils of very thin rods.
     """
@@ -77,6 +78,7 @@ def _next_turn_minimum(kappa: float, tau: float) -> float | None:
                              0.0, 2 * math.pi - XI_C, 2 * math.pi * r / (1 + r))
 
 
+@broadcasting('kappa', 'tau')
 def turn_contact_distance(kappa: float, tau: float) -> float:
     """Smallest distance from a point of the helix (kappa, tau) to the next turn (79)-(81):
     sqrt(2 kappa^2 (1 - cos xi') + tau^2 xi'^2)/lambda^2; infinity when there is no minimum."""
@@ -123,7 +125,7 @@ class OptimalHelix:
     def pitch_over_radius(self) -> float:
         """2 pi tau/kappa (Maritan et al.: 2.512047...), from xi' alone (82)-(83): tau/kappa =
         sqrt(-xi' sin xi')/xi', independent of D (so also where kappa and tau underflow)."""
-        return 2 * math.pi * math.sqrt(-self.xi * math.sin(self.xi)) / self.xi
+        return 2 * math.pi * np.sqrt(-self.xi * np.sin(self.xi)) / self.xi
 
 
 @cache
@@ -137,8 +139,9 @@ def _corner_xi() -> float:
 D_MIN = 1e-145
 
 
+@broadcasting('D')
 def optimal_helix(D: float = 1.0) -> OptimalHelix:
-    """Corner where the contact branch (82)-(83) meets kappa = 2/D (ERRATA 16)."""
+    """Corner where the contact branch (82)-(83) meets kappa = 2/D (docs/errata.md item 16)."""
     D = check_real("D", D, lo=0.0)
     xi = _corner_xi()
     k, t = contact_curve(D, xi)
@@ -146,7 +149,7 @@ def optimal_helix(D: float = 1.0) -> OptimalHelix:
 
 
 def critical_diameter(rod: Rod) -> float:
-    """D0 = (4 + Gamma tau_o^2)/(2K), tau_o = D tau at the optimal-helix corner (ERRATA 16):
+    """D0 = (4 + Gamma tau_o^2)/(2K), tau_o = D tau at the optimal-helix corner (docs/errata.md item 16):
     the diameter at which the optimal helix lies on the ellipse (50)."""
     check_rod(rod)
     rod.require_perversion_regime("critical_diameter")
@@ -170,6 +173,7 @@ class ContactLimit:
     active: str
 
 
+@broadcasting('D')
 def self_contact_limit(rod: Rod, D: float) -> ContactLimit:
     """Largest asymptotic curvature (smallest tension) before self-contact, for diameter D.
 
@@ -209,7 +213,7 @@ def self_contact_limit(rod: Rod, D: float) -> ContactLimit:
 def contact_branches(D: float, n: int = 400) -> dict[str, tuple[NDArray, NDArray, NDArray]]:
     """The contact curve (82)-(83) for diameter D as two branches of ``n`` points each, each
     (xi', kappa, tau >= 0), with xi' clustered at both ends of its range (section 3.4, Fig. 12a):
-    'valid' for xi' in (xi'_c, 2 pi), the distance minima on which the turns touch (ERRATA 16),
+    'valid' for xi' in (xi'_c, 2 pi), the distance minima on which the turns touch (docs/errata.md item 16),
     and 'maxima' for xi' in (pi, xi'_c), the distance maxima (no contact condition)."""
     D = check_real("D", D, lo=0.0)
     eps = 1e-9
@@ -225,7 +229,7 @@ def contact_branches(D: float, n: int = 400) -> dict[str, tuple[NDArray, NDArray
 def allowed_region_polygon(D: float, tau_max: float, n: int = 400) -> tuple[NDArray, NDArray]:
     """Closed boundary (kappa, tau) of the helices allowed for a rod of diameter D with
     0 <= tau <= tau_max (section 3.4, Fig. 12b): kappa <= 2/D (72) above the optimal helix, and
-    left of the valid contact branch xi' in (xi'_o, 2 pi) of (82)-(83) below it (ERRATA 16),
+    left of the valid contact branch xi' in (xi'_o, 2 pi) of (82)-(83) below it (docs/errata.md item 16),
     ``n`` points on the branch, which ends at the origin (xi' = 2 pi)."""
     D = check_real("D", D, lo=0.0)
     tau_max = check_real("tau_max", tau_max, lo=0.0)

@@ -1,5 +1,5 @@
 """Helical equilibria (section 3.1, Appendix A) and the asymptotic helices of a perversion
-(section 3.2, eqs. (47)-(57)), with their spectrum (ERRATA 6, 9).
+(section 3.2, eqs. (47)-(57)), with their spectrum (docs/errata.md item 6, 9).
 
 Every quantity is computed from the pair (kappa, u = K - kappa) so that no digits are lost as
 T -> 0 (kappa -> K) or T -> K^2/Gamma (kappa -> 0).
@@ -17,17 +17,19 @@ from numpy.typing import NDArray
 from .._frozen import immutable
 from .._validate import ParameterError, check_real
 from ..model.rod import Rod, check_rod
+from ._broadcast import broadcasting
 
 __all__ = ["Helix", "helix_state", "asymptotic_helix", "T_star", "kappa_of_tension",
            "tension_of_kappa", "spectrum_coefficients", "ellipse_points", "SPECTRA", "SpectrumTransition",
            "SpectrumRange", "spectrum_transitions", "spectrum_ranges", "require_unstable_manifold"]
 
 
+@broadcasting("kappa", "tau")
 def helix_state(rod: Rod, kappa: float, tau: float) -> NDArray:
     """Fixed point of (22) for the twistless helix (kappa, tau), eqs. (35)-(36), (158)-(160).
 
     X = (gamma kappa tau, 0, gamma tau^2, kappa, 0, tau) with
-    gamma = K/kappa - 1 + Gamma (1 - tau0/tau) (ERRATA 6: an equilibrium for every kappa != 0).
+    gamma = K/kappa - 1 + Gamma (1 - tau0/tau) (docs/errata.md item 6: an equilibrium for every kappa != 0).
     X+- of (145) are ``helix_state(rod, kappa, +-tau)``.
     """
     check_rod(rod)
@@ -122,6 +124,7 @@ def _check_tension(rod: Rod, tension: float) -> float:
                       why=" (0 < T < K^2/Gamma)")
 
 
+@broadcasting('tension')
 def kappa_of_tension(rod: Rod, tension: float) -> float:
     """Asymptotic curvature kappa(T): the root of (52) in (0, K) (needs Gamma < 4/3)."""
     check_rod(rod)
@@ -130,6 +133,7 @@ def kappa_of_tension(rod: Rod, tension: float) -> float:
     return _solve52(rod, T, _diff_of_products(rod.K, rod.K, rod.Gamma, T))[0]
 
 
+@broadcasting('kappa')
 def tension_of_kappa(rod: Rod, kappa: float) -> float:
     """T(kappa) from (52): T = [K - kappa(1-Gamma)]^{3/2} (K - kappa)^{1/2} / Gamma."""
     check_rod(rod)
@@ -139,7 +143,7 @@ def tension_of_kappa(rod: Rod, kappa: float) -> float:
 
 def spectrum_coefficients(rod: Rod, kappa: float, u: float | None = None) -> tuple[float, float]:
     """(a, b) of the characteristic polynomial m^2 (m^4 + a m^2 + b) at X+- on the ellipse (50)
-    (ERRATA 9), from a symbolic elimination of tau^2 = kappa(K - kappa)/Gamma:
+    (docs/errata.md item 9), from a symbolic elimination of tau^2 = kappa(K - kappa)/Gamma:
 
     a = [G^2 k u - 2 G K L k - G K k + 4 G L k^2 + G k^2 - K^2 L + 5 K L k - 4 L k^2]/(G L),
     b = k (K + (L-1) k)(K - (1-G) k)(K(4 - 3G) - 4 k (1-G)) / (G^2 L).
@@ -219,8 +223,9 @@ class Helix:
 
     @property
     def wavenumber(self) -> float:
-        """lambda = sqrt(kappa^2 + tau^2), the angular rate along the helix (37)."""
-        return math.hypot(self.curvature, self.torsion)
+        """lambda = sqrt(kappa^2 + tau^2), the angular rate along the helix (37) (an array for a
+        broadcast Helix)."""
+        return np.hypot(self.curvature, self.torsion)
 
     @property
     def axial_speed(self) -> float:
@@ -228,6 +233,7 @@ class Helix:
         return self.torsion / self.wavenumber
 
 
+@broadcasting('tension', 'kappa', 'mu')
 def asymptotic_helix(rod: Rod, tension: float | None = None, *, kappa: float | None = None,
                      mu: float | None = None) -> Helix:
     """The asymptotic helices X+- of a perversion at tension T, eqs. (50)-(57).
@@ -276,7 +282,7 @@ def asymptotic_helix(rod: Rod, tension: float | None = None, *, kappa: float | N
 
 def _eigen(rod: Rod, k: float, u: float, v: float) -> tuple[NDArray, str, tuple[float, float]]:
     """Nonzero eigenvalues at X+- from (a, b) and disc = a^2 - 4b = u P(k) (v = sqrt(u)), roots
-    m^2 = z of z^2 + a z + b (b > 0 on the ellipse (50) for Gamma < 4/3, ERRATA 9): complex z
+    m^2 = z of z^2 + a z + b (b > 0 on the ellipse (50) for Gamma < 4/3, docs/errata.md item 9): complex z
     (disc < 0) gives +-sigma +- i nu, real z < 0 (a < 0) +-rho1, +-rho2, real z > 0 (a > 0)
     +-i omega1, +-i omega2 (a = 0 forces disc = -4b < 0, so the sign of a is that of both z)."""
     a, b = spectrum_coefficients(rod, k, u)
@@ -310,7 +316,7 @@ SPECTRA = ("real", "complex", "imaginary")
 @dataclass(frozen=True)
 class SpectrumTransition:
     """A tension where the nonzero eigenvalues at X+- change class (a root of the discriminant
-    a^2 - 4b of m^4 + a m^2 + b, ERRATA 9): ``tension`` and asymptotic ``curvature`` there, the
+    a^2 - 4b of m^4 + a m^2 + b, docs/errata.md item 9): ``tension`` and asymptotic ``curvature`` there, the
     ``above`` class (for tensions just above) and the ``below`` class (just below)."""
 
     tension: float
@@ -367,7 +373,7 @@ def _discriminant_roots(rod: Rod) -> list[float]:
 
 
 def spectrum_transitions(rod: Rod) -> tuple[SpectrumTransition, ...]:
-    """Every tension in (0, K^2/Gamma) where the spectrum at X+- changes class (ERRATA 9), from the
+    """Every tension in (0, K^2/Gamma) where the spectrum at X+- changes class (docs/errata.md item 9), from the
     highest tension down (increasing asymptotic curvature).
 
     The discriminant is (K - kappa) P(kappa)/(Gamma^2 Lambda^2) with P a cubic, positive at kappa = 0
@@ -395,7 +401,7 @@ def spectrum_ranges(rod: Rod) -> tuple[SpectrumRange, ...]:
 
 def T_star(rod: Rod) -> float:
     """T*: the tension above which (up to K^2/Gamma) the four nonzero eigenvalues at X+- are real
-    (ERRATA 9), the highest of the :func:`spectrum_transitions` (real above, complex below).
+    (docs/errata.md item 9), the highest of the :func:`spectrum_transitions` (real above, complex below).
 
     The spectrum is complex just below T*, but for some rods (three transitions, thin ribbons) not
     all the way down to T = 0: it can be real or purely imaginary again in a middle range, which

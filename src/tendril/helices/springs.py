@@ -1,15 +1,15 @@
-"""Spring laws of perverted and helical rods (section 3.3, with ERRATA 11-14).
+"""Spring laws of perverted and helical rods (section 3.3, with docs/errata.md item 11-14).
 
 Perversion spring: two material points one unstressed turn apart (arclength 2 pi/K, the ring
-circumference, ERRATA 11) separate along the axis by d, eqs. (59)-(60); in fractional form
+circumference, docs/errata.md item 11) separate along the axis by d, eqs. (59)-(60); in fractional form
 delta = d K/(2 pi) in [0, 1), eqs. (63)-(64), T = h delta/(1 - delta^2 (1 - Gamma))^2, delta in [0, 1], with
-h = Gamma EI1 K~^2 (ERRATA 12).
+h = Gamma EI1 K~^2 (docs/errata.md item 12).
 
 Helical spring: a rod with intrinsic helix (K, tau0) held against end rotation keeps tau = tau0
-(65); with lambda = sqrt(kappa^2 + tau0^2), T = (K/kappa - 1) tau0 lambda (66, ERRATA 13), and the
+(65); with lambda = sqrt(kappa^2 + tau0^2), T = (K/kappa - 1) tau0 lambda (66, docs/errata.md item 13), and the
 fraction delta = tau0/lambda of arclength that becomes axial advance (67) gives
 T = K tau0/sqrt(1 - delta^2) - tau0^2/delta (69, scaled by EI1), delta in [delta0, 1),
-delta0 = tau0/lambda0, Hooke constant dT/d delta = (K^2 + tau0^2)^2/K^2 (ERRATA 14).
+delta0 = tau0/lambda0, Hooke constant dT/d delta = (K^2 + tau0^2)^2/K^2 (docs/errata.md item 14).
 
 All functions work in scaled units (EI1 = 1, lengths in the rod's unit); multiply by the rod's
 scales for SI (see :func:`perversion_hooke_constant_si`).
@@ -23,6 +23,7 @@ from scipy.optimize import brentq
 
 from .._validate import ParameterError, check_real
 from ..model.rod import Rod, Scales, check_rod
+from ._broadcast import broadcasting
 from .equilibria import asymptotic_helix
 
 __all__ = [
@@ -33,6 +34,7 @@ __all__ = [
 ]
 
 
+@broadcasting('tension')
 def perversion_spring_extension(rod: Rod, tension: float) -> float:
     """Axial separation d(T) of points one unstressed turn apart, eq. (59) with kappa from (52).
 
@@ -43,6 +45,7 @@ def perversion_spring_extension(rod: Rod, tension: float) -> float:
     return 2 * math.pi * h.torsion / (h.wavenumber * rod.K)  # = (59); tau keeps its digits as T -> 0
 
 
+@broadcasting('d')
 def perversion_spring_tension(rod: Rod, d: float) -> float:
     """Tension T(d) of the perversion spring, eq. (60):
     T = (K^3 Gamma/2 pi) d / (1 - d^2 K^2 (1 - Gamma)/(4 pi^2))^2, 0 <= d <= 2 pi/K."""
@@ -54,6 +57,7 @@ def perversion_spring_tension(rod: Rod, d: float) -> float:
     return rod.K**2 * rod.Gamma * x / (1 - x * x * (1 - rod.Gamma)) ** 2
 
 
+@broadcasting('delta', 'Gamma')
 def perversion_spring_fraction(delta: float, Gamma: float) -> float:
     """T/h of the fractional perversion spring, eq. (63): delta/(1 - delta^2(1 - Gamma))^2,
     0 <= delta <= 1 the axial length over the fully stretched length (T/h = 1/Gamma^2 at 1)."""
@@ -62,6 +66,7 @@ def perversion_spring_fraction(delta: float, Gamma: float) -> float:
     return delta / (1 - delta * delta * (1 - G)) ** 2
 
 
+@broadcasting('delta', 'Gamma')
 def perversion_spring_fraction_series(delta: float, Gamma: float) -> float:
     """Third-order expansion (64) of (63): T/h = delta + 2 delta^3 (1 - Gamma)."""
     delta = check_real("delta", delta, lo=0.0, hi=1.0, lo_closed=True, hi_closed=True)
@@ -77,7 +82,7 @@ def perversion_hooke_constant(rod: Rod) -> float:
 
 
 def perversion_hooke_constant_si(rod: Rod) -> float:
-    """h = Gamma EI1 K~^2 in newtons per unit fractional extension (63), ERRATA 12."""
+    """h = Gamma EI1 K~^2 in newtons per unit fractional extension (63), docs/errata.md item 12."""
     s = _scales(rod)
     return rod.Gamma * s.EI1 * (rod.K / s.length_m) ** 2
 
@@ -96,6 +101,7 @@ def helical_rest_fraction(rod: Rod) -> float:
     return t0 / math.hypot(rod.K, t0)
 
 
+@broadcasting('delta')
 def helical_spring_tension(rod: Rod, delta: float) -> float:
     """T(delta) = K tau0/sqrt(1 - delta^2) - tau0^2/delta, eq. (69) (scaled by EI1), for
     delta0 <= delta < 1."""
@@ -106,6 +112,7 @@ def helical_spring_tension(rod: Rod, delta: float) -> float:
     return rod.K * t0 / math.sqrt((1 - delta) * (1 + delta)) - t0 * t0 / delta
 
 
+@broadcasting('tension')
 def helical_spring_extension(rod: Rod, tension: float) -> float:
     """Inverse of :func:`helical_spring_tension`: delta(T) for T >= 0 (T(delta) is increasing)."""
     check_rod(rod)
@@ -122,7 +129,7 @@ def helical_spring_extension(rod: Rod, tension: float) -> float:
 
 
 def helical_hooke_constant(rod: Rod) -> float:
-    """dT/d delta at delta0: (K^2 + tau0^2)^2/K^2 (scaled; ERRATA 14)."""
+    """dT/d delta at delta0: (K^2 + tau0^2)^2/K^2 (scaled; docs/errata.md item 14)."""
     check_rod(rod)
     t0 = _require_helical(rod)
     return (rod.K**2 + t0**2) ** 2 / rod.K**2

@@ -89,7 +89,7 @@ _R2 = np.array([1.0, -1.0, 1.0, 1.0, -1.0, 1.0])
 def R1(X: ArrayLike) -> NDArray:
     """Reversor (32): (F1, F2, kappa3) -> -(F1, F2, kappa3), with s -> -s.
 
-    If X(s) solves (22) then R1 X(-s) does.  R1 maps X+ to X- (section 3.2, ERRATA 31).
+    If X(s) solves (22) then R1 X(-s) does.  R1 maps X+ to X- (section 3.2, docs/errata.md #31).
     """
     return np.asarray(X, dtype=float) * _R1
 

@@ -1,7 +1,7 @@
 """The scaled rod parameters (section 2.3-2.4) and their construction from material data.
 
 Scaled units (eqs. (14)-(16)): moments in EI1/L, forces in EI1/L^2, lengths and arclength in L.
-``Rod.from_material`` chooses L = 1/K~ (the radius of the unstressed ring, ERRATA 11), so that
+``Rod.from_material`` chooses L = 1/K~ (the radius of the unstressed ring, docs/errata.md item 11), so that
 K = 1 and the numbers stay well scaled; the scales are kept so that every result can be given in
 SI units as well.
 """
@@ -10,19 +10,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import ParameterError, check_choice, check_real
 
-__all__ = ["Rod", "Scales", "CrossSection", "check_rod", "K_RANGE", "RATIO_RANGE"]
+__all__ = ["Rod", "Scales", "CrossSection", "check_rod", "K_RANGE", "RATIO_RANGE", "SI_UNITS", "SCALED_UNITS"]
 
 GAMMA_SUPERCRITICAL = 4.0 / 3.0
 
 #: Valid range of K (in the user's length unit): the results scale as F ~ K^2, kappa ~ K and the
-#: first integral I2 = T^2 ~ K^4 (ERRATA 2), which stays a normal double for these K
+#: first integral I2 = T^2 ~ K^4 (docs/errata.md item 2), which stays a normal double for these K
 #: (with Gamma in RATIO_RANGE, T^2 <= K^4/Gamma^2 <= 1e224, K^4 >= 1e-200).
 K_RANGE = (1e-50, 1e50)
 #: Valid range of the stiffness ratios Lambda = I2/I1 and Gamma = muJ/(EI1) (and of |tau0|/K): the
-#: equations (26)-(31) divide by Lambda and Gamma and the spectrum at the helices (ERRATA 9) holds
+#: equations (26)-(31) divide by Lambda and Gamma and the spectrum at the helices (docs/errata.md item 9) holds
 #: Lambda^2 Gamma^4 and 1/(Gamma^2 Lambda^2), which overflow or lose every digit for ratios near
 #: 1e+-300.  1e12 is a ribbon of aspect ratio 1e6 (a 1 um thick, 1 m wide strip), far beyond the
 #: Kirchhoff rod (unshearable, inextensible, thin) that the model is.
@@ -91,7 +95,10 @@ class Scales:
     """Unit scales of a rod built from material data (SI).
 
     ``length_m`` is L, ``EI1`` the bending stiffness about d1 (N m^2); forces scale with
-    EI1/L^2 and moments with EI1/L (eq. (15)).
+    EI1/L^2 and moments with EI1/L (eq. (15)).  This is the whole unit layer (no pint): every kind
+    of quantity the results hold is one power of L times one of EI1, so a conversion is one
+    multiplication (:meth:`to_si`, :data:`SI_UNITS`), tested in tests/test_units.py and
+    tests/test_broadcast.py against values formed by hand.
     """
 
     length_m: float
@@ -108,26 +115,46 @@ class Scales:
     def moment_Nm(self) -> float:
         return self.EI1 / self.length_m
 
-    def to_si(self, value: float, kind: str) -> float:
-        """Convert a scaled ``value`` of ``kind`` ('length', 'force', 'moment', 'curvature',
-        'stiffness' (force per length)) to SI."""
-        check_choice("kind", kind, _SI_KINDS)
-        return check_real("value", value) * self._factor(kind)
+    def to_si(self, value: ArrayLike, kind: str) -> Any:
+        """Convert a scaled ``value`` of ``kind`` (one of :data:`SI_UNITS`: 'length', 'force',
+        'moment', 'curvature', 'stiffness' (force per length), 'energy') to SI (the unit
+        ``SI_UNITS[kind]``).  Broadcasts like a NumPy ufunc: an array in gives an array out."""
+        check_choice("kind", kind, tuple(SI_UNITS))
+        return _finite("value", value) * self._factor(kind)
 
-    def from_si(self, value: float, kind: str) -> float:
-        """Inverse of :meth:`to_si`."""
-        check_choice("kind", kind, _SI_KINDS)
-        return check_real("value", value) / self._factor(kind)
+    def from_si(self, value: ArrayLike, kind: str) -> Any:
+        """Inverse of :meth:`to_si` (broadcasts too)."""
+        check_choice("kind", kind, tuple(SI_UNITS))
+        return _finite("value", value) / self._factor(kind)
 
     def _factor(self, kind: str) -> float:
         L = self.length_m
         return {
             "length": L, "force": self.force_N, "moment": self.moment_Nm,
-            "curvature": 1.0 / L, "stiffness": self.force_N / L,
+            "curvature": 1.0 / L, "stiffness": self.force_N / L, "energy": self.moment_Nm,
         }[kind]
 
 
-_SI_KINDS = ("length", "force", "moment", "curvature", "stiffness")
+#: the SI unit of each kind of quantity that :meth:`Scales.to_si` converts
+SI_UNITS = {"length": "m", "force": "N", "moment": "N m", "curvature": "1/m", "stiffness": "N/m", "energy": "J"}
+#: the scaled unit of each kind (eqs. (14)-(16)): L is the length unit in which K is given (1/K of the
+#: unstressed ring for a rod from :meth:`Rod.from_material`), EI1 = 1
+SCALED_UNITS = {"length": "L", "force": "EI1/L^2", "moment": "EI1/L", "curvature": "1/L", "stiffness": "EI1/L^3",
+                "energy": "EI1/L"}
+
+
+def _finite(name: str, value: ArrayLike) -> Any:
+    """``value`` as a float (a scalar in) or a float array (an array in), all finite."""
+    if np.ndim(value) == 0:
+        return check_real(name, value)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {value!r} is not a number or an array of numbers") from None
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)].ravel()[0]
+        raise ParameterError(f"{name} = {bad} (in an array) is out of range; valid: finite numbers")
+    return arr
 
 
 @dataclass(frozen=True)
@@ -141,7 +168,7 @@ class Rod:
     Lambda : I2/I1, ratio of bending stiffnesses; 1e-12 <= Lambda <= 1e12 (:data:`RATIO_RANGE`;
         1 for a circle, << 1 or >> 1 for a thin ribbon).
     Gamma : muJ/(EI1), torsional over bending stiffness; 1e-12 <= Gamma <= 1e12 (1/(1+sigma) for a
-        circle, ERRATA 3).  The perversion analysis needs Gamma < 4/3 (ERRATA 8).
+        circle, docs/errata.md item 3).  The perversion analysis needs Gamma < 4/3 (docs/errata.md item 8).
     tau0 : intrinsic twist (0 for the paper's perversion; used by the helical spring (66));
         |tau0| <= 1e12 K.
     scales : SI scales when built by :meth:`from_material`, else None.
@@ -175,7 +202,7 @@ class Rod:
         if not self.Gamma < GAMMA_SUPERCRITICAL:
             raise ParameterError(
                 f"Gamma = {self.Gamma:.12g} is out of range for {what}; valid range: (0, 4/3) "
-                "(for Gamma >= 4/3 the bifurcation is subcritical and (52) has two roots, ERRATA 8)"
+                "(for Gamma >= 4/3 the bifurcation is subcritical and (52) has two roots, docs/errata.md item 8)"
             )
         if self.tau0 != 0.0:
             raise ParameterError(
@@ -212,8 +239,9 @@ class Rod:
         return cls(K=1.0, Lambda=section.I2 / section.I1, Gamma=mu * section.J / (E * section.I1),
                    tau0=tw * L, scales=scales)
 
-    def si(self, value: float, kind: str) -> float:
-        """A scaled value in SI units; needs a rod built by :meth:`from_material`."""
+    def si(self, value: ArrayLike, kind: str) -> Any:
+        """A scaled value (or array, broadcast) in SI units (:data:`SI_UNITS`); needs a rod built
+        by :meth:`from_material`."""
         if self.scales is None:
             raise ParameterError("this Rod has no SI scales; build it with Rod.from_material(...)")
         return self.scales.to_si(value, kind)

@@ -17,7 +17,7 @@ SECTION6_ORDERS = (3, 4)
 
 
 def section4_coefficients(K, Lambda, Gamma):
-    """Section 4 at order 3: i_j of (91) (ERRATA 18; i3, i4 the next terms), (100)-(104) with psi = psi_mu mu + psi_mu2 mu^2 (ERRATA 20), and the normal form (116) (nf_*)."""
+    """Section 4 at order 3: i_j of (91) (docs/errata.md #18; i3, i4 the next terms), (100)-(104) with psi = psi_mu mu + psi_mu2 mu^2 (docs/errata.md #20), and the normal form (116) (nf_*)."""
     return {
         "i1": 4*K/sqrt(Gamma),
         "i2": 2*(Gamma - 4)/(3*Gamma - 4),
@@ -36,7 +36,7 @@ def section4_coefficients(K, Lambda, Gamma):
 
 
 def section6_coefficients(K, Lambda, Gamma):
-    """Section 6 at order 3: alpha (130), beta (131, ERRATA 26) and psi = psi6_mu mu + psi6_mu2 mu^2 + psi6_c5 c5 (132, ERRATA 27)."""
+    """Section 6 at order 3: alpha (130), beta (131, docs/errata.md #26) and psi = psi6_mu mu + psi6_mu2 mu^2 + psi6_c5 c5 (132, docs/errata.md #27)."""
     return {
         "alpha": -3*(3*Gamma - 4)/(2*Lambda),
         "beta": Gamma*(Gamma**2 - 6*Gamma*Lambda - 4*Gamma + Lambda**2 + 10*Lambda + 4)/(3*K**2*Lambda),
@@ -58,7 +58,7 @@ def section4_basis(K, Lambda, Gamma):
 
 
 def section6_basis(K, Lambda, Gamma):
-    """S of section 6 (ERRATA 24): X = S Y, X = (F1, F2, F3 - phi^2, kappa1, kappa2, kappa3, mu)."""
+    """S of section 6 (docs/errata.md #24): X = S Y, X = (F1, F2, F3 - phi^2, kappa1, kappa2, kappa3, mu)."""
     return [
         [0, K, 0, Gamma*Lambda/K, 0, 0, 0],
         [0, 0, 0, 0, 0, -K/sqrt(Gamma), K/sqrt(Gamma)],

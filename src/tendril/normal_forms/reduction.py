@@ -4,7 +4,7 @@ perversions they give near the critical tension K^2/Gamma (sections 5.1-5.2).
 The coefficients are plain NumPy functions generated from the SymPy derivation
 (:mod:`tendril.normal_forms.symbolic`, committed as ``_generated``); this module never imports
 SymPy.  An approximate perversion is the heteroclinic orbit of the reduced system, mapped back to
-the Kirchhoff variables as in NUMERICS.md ("Normal form back to physical variables"):
+the Kirchhoff variables as in docs/numerics.md ("Normal form back to physical variables"):
 
 1. the normal-form solution C = (mu, x, y); for the general orbit (117) W = C + P(C) with P of
    (114) (for the symmetric orbit (109)-(112) of the centre-manifold equations, W = C);
@@ -80,10 +80,10 @@ def _peval(poly: dict, *v: float | NDArray) -> NDArray:
 class NormalFormCoefficients:
     """The normal-form numbers of a rod (sections 4 and 6), from the generated SymPy results.
 
-    Section 4: ``i1``, ``i2`` of (91) (ERRATA 18: 4K/sqrt(Gamma), 2(4 - Gamma)/(4 - 3 Gamma)) and
+    Section 4: ``i1``, ``i2`` of (91) (docs/errata.md #18: 4K/sqrt(Gamma), 2(4 - Gamma)/(4 - 3 Gamma)) and
     the next terms ``i3``, ``i4``; ``alpha1``, ``beta1``, ``alpha2``, ``beta2`` of (100)-(104)
-    (ERRATA 21: they need not be positive).  Section 6: ``alpha`` (130), ``beta`` (131,
-    ERRATA 26).  ``psi_mu``, ``psi_mu2`` are the coefficients of psi (102) and ``psi6_mu``,
+    (docs/errata.md #21: they need not be positive).  Section 6: ``alpha`` (130), ``beta`` (131,
+    docs/errata.md #26).  ``psi_mu``, ``psi_mu2`` are the coefficients of psi (102) and ``psi6_mu``,
     ``psi6_mu2``, ``psi6_c5`` those of psi (132), as derived; the psi's are methods of mu.
     """
 
@@ -107,12 +107,12 @@ class NormalFormCoefficients:
     psi6_c5: float
 
     def psi(self, mu: ArrayLike) -> NDArray | float:
-        """psi of (102) with ERRATA 20: -(i1 mu + i2 mu^2)/(2 Lambda) (finite mu, else ParameterError)."""
+        """psi of (102) with docs/errata.md #20: -(i1 mu + i2 mu^2)/(2 Lambda) (finite mu, else ParameterError)."""
         m = _finite("mu", mu)
         return _scalar(self.psi_mu * m + self.psi_mu2 * m * m)
 
     def psi6(self, mu: ArrayLike, c5: ArrayLike) -> NDArray | float:
-        """psi of (132) with ERRATA 27: (2 mu K/sqrt(Gamma) + mu^2 + c5)/Lambda = (phi^2 - phi_c^2 + c5)/Lambda."""
+        """psi of (132) with docs/errata.md #27: (2 mu K/sqrt(Gamma) + mu^2 + c5)/Lambda = (phi^2 - phi_c^2 + c5)/Lambda."""
         m, c = _finite("mu", mu), _finite("c5", c5)
         return _scalar(self.psi6_mu * m + self.psi6_mu2 * m * m + self.psi6_c5 * c)
 
@@ -220,7 +220,7 @@ class ApproximatePerversion(RodOrbit):
                 raise self._no_helix(psi)
             u_star = psi / a
 
-            def r_sym(u: ArrayLike) -> NDArray:  # (112), ERRATA 22: y^2 = alpha (e^{bv} - 1 - bv)/b^2, v = u - u*
+            def r_sym(u: ArrayLike) -> NDArray:  # (112), docs/errata.md #22: y^2 = alpha (e^{bv} - 1 - bv)/b^2, v = u - u*
                 return np.sqrt(a * _phi2(b * (np.asarray(u) - u_star)))
 
             return psi, math.sqrt(u_star), r_sym
@@ -372,7 +372,7 @@ def approximate_perversion(rod: Rod, tension: float | None = None, *, mu: float 
     """The normal-form approximation of the perversion at ``tension`` (or ``mu``).
 
     ``method``: 'symmetric' is the heteroclinic of the centre-manifold equations (105)-(106) for
-    Lambda = 1, through the first integral (109)-(111) and (112) (ERRATA 22), order 3 only;
+    Lambda = 1, through the first integral (109)-(111) and (112) (docs/errata.md #22), order 3 only;
     'normal-form' is the tanh/sech^2 orbit (117) of the normal form (115)-(116) for any Lambda
     (order 3), or of the higher-order normal form x'' = x q(mu, x^2) (order 4, 5); 'auto' picks
     'symmetric' for Lambda = 1 at order 3, else 'normal-form'.  ``order`` is the expansion order
@@ -410,7 +410,7 @@ class ConvergenceStudy:
     """Errors of the normal-form approximation as mu -> 0, with fitted log-log slopes.
 
     ``torsion_error``/``curvature_error``: the mapped-back fixed points against the exact helices
-    (expected slopes 1.5 and 2 at order 3, NUMERICS.md; 2.5 and 3 at order 5).  ``profile_*``:
+    (expected slopes 1.5 and 2 at order 3, docs/numerics.md; 2.5 and 3 at order 5).  ``profile_*``:
     max over s of |kappa3 - kappa3_exact| and |curvature - curvature_exact| against the exact
     perversion, None when no exact solver was available (``profile_note`` says why).
     """

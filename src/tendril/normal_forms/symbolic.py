@@ -1,20 +1,20 @@
 """SymPy derivation of the centre manifold and the normal forms of sections 4-6.
 
 Everything is derived from the Kirchhoff right-hand side (17)-(19) with symbolic K, Lambda,
-Gamma; nothing is copied from the printed results (the tests compare with them, ERRATA applied):
+Gamma; nothing is copied from the printed results (the tests compare with them, docs/errata.md applied):
 
-* section 4: the reduced 4-D system (85)-(88) (ERRATA 17), the expansion (91) of I1 in mu
-  (ERRATA 18), the linear part (90), the Jordan basis S (93), the centre manifold H (97), the
-  centre-manifold equations (98)-(104) (ERRATA 20, 21) and the normal-form transform (113)-(116);
-* section 6: the 7-D extended system (118), S (ERRATA 24), H2 (123), the centre-manifold
-  equations (124), the transform (125) and the normal form (126)-(132) (ERRATA 26, 27), and the
+* section 4: the reduced 4-D system (85)-(88) (docs/errata.md #17), the expansion (91) of I1 in mu
+  (docs/errata.md #18), the linear part (90), the Jordan basis S (93), the centre manifold H (97), the
+  centre-manifold equations (98)-(104) (docs/errata.md #20, 21) and the normal-form transform (113)-(116);
+* section 6: the 7-D extended system (118), S (docs/errata.md #24), H2 (123), the centre-manifold
+  equations (124), the transform (125) and the normal form (126)-(132) (docs/errata.md #26, 27), and the
   rescaling (133)-(134) to the zeta^3 normal form (135)-(137).
 
 The expansion order N (total degree in the state *and* mu) is a parameter: N = 3 is the paper's;
 N = 4, 5 are cheap and show the next corrections.  Polynomials are handled as truncated power
 series in a sparse ring over the field Q(K, Lambda, g) with g = sqrt(Gamma), so no expression
 swells.  The homological equations are solved degree by degree; the choices that the paper leaves
-open (Jordan basis, complement of the range, kernel of the transform, ERRATA 23) are fixed by
+open (Jordan basis, complement of the range, kernel of the transform, docs/errata.md #23) are fixed by
 stated rules, see :func:`derive_section4` and :func:`derive_section6`.
 
 This module imports SymPy and is used only by users, tests and the code generator, never by the
@@ -107,7 +107,7 @@ def first_integrals(Gam: sp.Expr = Gamma) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
 
 
 def reduced_system(Gam: sp.Expr = Gamma) -> tuple[dict, list[sp.Expr]]:
-    """The reduced system (85)-(88) (ERRATA 17): F1, F3 eliminated with I1 = I_1, I3 = I_3.
+    """The reduced system (85)-(88) (docs/errata.md #17): F1, F3 eliminated with I1 = I_1, I3 = I_3.
 
     Returns ({F1: ..., F3: ...}, [F2', kappa1', kappa2', kappa3']) in terms of F2, kappa, I_1, I_3.
     """
@@ -121,7 +121,7 @@ def helix_branch(Gam: sp.Expr = Gamma) -> dict[str, sp.Expr]:
     """The asymptotic helices X+ of section 3.2 derived as equilibria of (22).
 
     With F2 = kappa2 = 0, kappa1 = kappa, kappa3 = tau the equilibrium conditions give F1, F3
-    ((35)-(36), ERRATA 6); I3 = 0 gives the ellipse (50), tau^2 = kappa (K - kappa)/Gamma; then
+    ((35)-(36), docs/errata.md #6); I3 = 0 gives the ellipse (50), tau^2 = kappa (K - kappa)/Gamma; then
     T^2 = I2 ((52)) and I1 ((53)) as functions of kappa.
     """
     kap, tau = sp.symbols("kappa tau", positive=True)
@@ -159,7 +159,7 @@ def _i_series(n: int) -> tuple[sp.Expr, ...]:
 
 
 def i_coefficients(n: int = 2) -> list[sp.Expr]:
-    """[i_1, ..., i_n] of (91), I1 = 2K^2/Gamma + i_1 mu + i_2 mu^2 + ... (ERRATA 18)."""
+    """[i_1, ..., i_n] of (91), I1 = 2K^2/Gamma + i_1 mu + i_2 mu^2 + ... (docs/errata.md #18)."""
     return [_public(e) for e in _i_series(n)[1:]]
 
 
@@ -480,7 +480,7 @@ class Section4(_Derivation):
     ((97) + higher), ``cm`` = [x', y'] ((98)-(99)), ``P`` = [P_x, P_y] ((114)) and ``nf`` =
     [x', y'] ((115)-(116)) are polynomials in (mu, x, y), x = y2 = C2, y = y3 = C3.
     ``coefficients``: i1, i2, ... (91) and alpha1, beta1, alpha2, beta2, psi_mu, psi_mu2 (100)-(104)
-    (ERRATA 20, 21) and nf_alpha, nf_psi_mu, nf_psi_mu2 of (116).
+    (docs/errata.md #20, 21) and nf_alpha, nf_psi_mu, nf_psi_mu2 of (116).
     """
 
     def latex(self) -> dict[str, str]:
@@ -503,7 +503,7 @@ def derive_section4(order: int = 3) -> Section4:
     component, and the eigenvectors of -+K/sqrt(Gamma) with kappa1 = 1 (this is (93)). The normal
     form keeps in y' only terms free of y (the complement of the range of the homological operator
     with y-rich terms eliminated first), and the transform has no monomial free of x = C2 where
-    the kernel allows (this reproduces (114); ERRATA 23).
+    the kernel allows (this reproduces (114); docs/errata.md #23).
     """
     order = check_int("order", order, lo=2, hi=MAX_ORDER4, why=" (see MAX_ORDER4: the time grows steeply)")
     g = _g
@@ -559,16 +559,16 @@ class Section6(_Derivation):
     """Section 6 at expansion order ``order``.
 
     ``field`` is the extended system (118) in X = (F1, F2, Ft3 = F3 - phi^2, kappa1, kappa2,
-    kappa3, mu); ``A``, ``S`` (ERRATA 24), ``J`` (120); ``H`` = [y6, y7] ((123) + higher),
+    kappa3, mu); ``A``, ``S`` (docs/errata.md #24), ``J`` (120); ``H`` = [y6, y7] ((123) + higher),
     ``cm`` = [y2', ..., y5'] ((124)), ``P`` = [P2, ..., P5] ((125)) and ``nf`` = [C2', ..., C5']
     ((126)-(129)) are polynomials in (C1 = mu, C2, ..., C5).  ``coefficients``: alpha, beta and
-    psi = psi6_mu mu + psi6_mu2 mu^2 + psi6_c5 c5 of (130)-(132) (ERRATA 26, 27).
+    psi = psi6_mu mu + psi6_mu2 mu^2 + psi6_c5 c5 of (130)-(132) (docs/errata.md #26, 27).
     """
 
     def latex(self) -> dict[str, str]:
         """LaTeX of the main results, keyed by the paper's equation numbers."""
         return _latex_dict({
-            "(118) A": self.A, "ERRATA 24 S": self.S, "(120) J": self.J, "(123) H": sp.Matrix(self.H),
+            "(118) A": self.A, "docs/errata.md #24 S": self.S, "(120) J": self.J, "(123) H": sp.Matrix(self.H),
             "(124) W'": sp.Matrix(self.cm), "(125) P": sp.Matrix([0, *self.P]),
             "(126)-(129) C'": sp.Matrix(self.nf), **self.coefficients,
         })
@@ -580,10 +580,10 @@ def derive_section6(order: int = 3) -> Section6:
 
     Normalisations: the chain v2 = (F1 = K, kappa3 = 1) in ker A, v3, v4 with A v3 = v2,
     A v4 = v3 and no kappa3, Ft3 or mu component, v5 = e_Ft3, eigenvectors with kappa1 = 1 (this is
-    ERRATA 24). The normal form eliminates everything from the C2, C3, C5 equations and keeps in
+    docs/errata.md #24). The normal form eliminates everything from the C2, C3, C5 equations and keeps in
     C4' the terms with the lowest powers of C4, then of C3 ((128)); the transform uses monomials
     containing C2 first (its degree-3 part then differs from the printed (125) by an element of
-    the kernel of the homological operator, ERRATA 23).
+    the kernel of the homological operator, docs/errata.md #23).
     """
     order = check_int("order", order, lo=2, hi=MAX_ORDER6, why=" (see MAX_ORDER6: the time grows steeply)")
     g = _g
@@ -718,14 +718,14 @@ def generate_source() -> str:
     i_all = {k: v for k, v in s4[max(SECTION4_ORDERS)].coefficients.items() if k[0] == "i"}
     coeffs4 = {**i_all, **{k: v for k, v in d3.coefficients.items() if k[0] != "i"}}
     _emit_dict(lines, "section4_coefficients",
-               "Section 4 at order 3: i_j of (91) (ERRATA 18; i3, i4 the next terms), (100)-(104) with "
-               "psi = psi_mu mu + psi_mu2 mu^2 (ERRATA 20), and the normal form (116) (nf_*).", coeffs4)
+               "Section 4 at order 3: i_j of (91) (docs/errata.md #18; i3, i4 the next terms), (100)-(104) with "
+               "psi = psi_mu mu + psi_mu2 mu^2 (docs/errata.md #20), and the normal form (116) (nf_*).", coeffs4)
     _emit_dict(lines, "section6_coefficients",
-               "Section 6 at order 3: alpha (130), beta (131, ERRATA 26) and psi = psi6_mu mu + psi6_mu2 mu^2 "
-               "+ psi6_c5 c5 (132, ERRATA 27).", e3.coefficients)
+               "Section 6 at order 3: alpha (130), beta (131, docs/errata.md #26) and psi = psi6_mu mu + psi6_mu2 mu^2 "
+               "+ psi6_c5 c5 (132, docs/errata.md #27).", e3.coefficients)
     _emit_matrix(lines, "section4_basis", "S of (93): X = S Y, X = (F2, kappa1, kappa2, kappa3, mu).", d3.S)
     _emit_matrix(lines, "section6_basis",
-                 "S of section 6 (ERRATA 24): X = S Y, X = (F1, F2, F3 - phi^2, kappa1, kappa2, kappa3, mu).", e3.S)
+                 "S of section 6 (docs/errata.md #24): X = S Y, X = (F1, F2, F3 - phi^2, kappa1, kappa2, kappa3, mu).", e3.S)
     for n, d in s4.items():
         _emit_polys(lines, f"section4_order{n}",
                     f"Section 4 at order {n} in (mu, x, y): H = [y4, y5] ((97) + higher), cm = [x', y'] "

@@ -1,9 +1,9 @@
 """The third-order normal form of section 6.3 and its orbits, mapped back to the rod.
 
-The zeta^3 normal form (135)-(137), x' = y, y' = z, z' = y (psi~ + x^2 - y^2) (ERRATA 28), has
+The zeta^3 normal form (135)-(137), x' = y, y' = z, z' = y (psi~ + x^2 - y^2) (docs/errata.md #28), has
 the first integrals m1, m2 of (139) and the level function I = m1^2 + m2^2 - (1 - psi~)^2 of
 (142).  On S_C = {I = C} every orbit has (m1, m2) = r (cos phi, sin phi) with
-r = sqrt(C + (1 - psi~)^2), and by (140)-(141) (psi there means psi~, ERRATA 28)
+r = sqrt(C + (1 - psi~)^2), and by (140)-(141) (psi there means psi~, docs/errata.md #28)
 
     y^2 = Q(x) = x^2 + Theta(x),  z = x + Theta'(x)/2,
     Theta(x) = psi~ - 1 + m1 cos(sqrt2 x) + m2 sin(sqrt2 x) = psi~ - 1 + r cos(sqrt2 x - phi),
@@ -11,10 +11,10 @@ r = sqrt(C + (1 - psi~)^2), and by (140)-(141) (psi there means psi~, ERRATA 28)
 so each orbit is an interval of {Q >= 0}: between two simple zeros a periodic orbit, between a
 double zero (a fixed point on the x-axis, a saddle when x^2 + psi~ > 0) and a simple zero a
 homoclinic orbit, between two double zeros a heteroclinic orbit.  The fixed points on S_C solve
-x^4 + 2 psi~ x^2 = C.  The heteroclinic level C~ and its x1 come from (143)-(144) (ERRATA 29).
+x^4 + 2 psi~ x^2 = C.  The heteroclinic level C~ and its x1 come from (143)-(144) (docs/errata.md #29).
 
 :func:`to_physical` maps (x, y, z)(t) back to the Kirchhoff state through (133)-(134), the
-transform (125), H2 (123) and S (ERRATA 24), using the generated section-6 polynomials.
+transform (125), H2 (123) and S (docs/errata.md #24), using the generated section-6 polynomials.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ __all__ = ["rhs", "m_integrals", "level", "theta", "explicit_orbit", "fixed_poin
            "to_physical", "NormalFormOrbit", "homoclinic_pair", "PSI_TILDE_MIN"]
 
 SQ2 = math.sqrt(2.0)
-PSI_TILDE_MIN = 1.0 - math.pi**2 / 8.0  # ERRATA 30: the small connection needs psi~ in (this, 0)
+PSI_TILDE_MIN = 1.0 - math.pi**2 / 8.0  # docs/errata.md #30: the small connection needs psi~ in (this, 0)
 #: Largest time span of one orbit computation (t_max) and of :func:`integrate`'s times.
 MAX_TIME = 1e4
 #: Largest number of steps of :func:`integrate` (~0.2 ms each: ~20 s).
@@ -149,7 +149,7 @@ class LevelSet:
     ``case`` is one of CASES; ``fixed_points`` (x on S_C), of which ``saddles`` have
     x^2 + psi~ > 0 (a homoclinic or heteroclinic orbit leaves them) and ``centres``
     x^2 + psi~ < 0 (surrounded by periodic orbits); ``C_tilde`` is the heteroclinic level (144)
-    (NaN for psi~ <= 1 - pi^2/8, where there is none, ERRATA 30).
+    (NaN for psi~ <= 1 - pi^2/8, where there is none, docs/errata.md #30).
     """
 
     psi_tilde: float
@@ -174,11 +174,11 @@ _DESCRIPTION = {
 
 
 def classify_level(psi_tilde: float, C: float, *, rtol: float = 1e-10) -> LevelSet:
-    """Which of the cases of section 6.3 S_C is in (psi~ in (1 - pi^2/8, 0), ERRATA 30)."""
+    """Which of the cases of section 6.3 S_C is in (psi~ in (1 - pi^2/8, 0), docs/errata.md #30)."""
     p = _check_psi(psi_tilde)
     C = check_real("C", C)
     rtol = check_real("rtol", rtol, lo=0.0, hi=0.1, lo_closed=True, hi_closed=True)
-    Ct = heteroclinic_level(p)[1] if p > PSI_TILDE_MIN else math.nan  # no connection below (ERRATA 30)
+    Ct = heteroclinic_level(p)[1] if p > PSI_TILDE_MIN else math.nan  # no connection below (docs/errata.md #30)
     scale = max(p * p, abs(Ct)) if math.isfinite(Ct) else p * p
     if C < -p * p * (1 + rtol):
         case = "no fixed points"
@@ -202,14 +202,14 @@ def classify_level(psi_tilde: float, C: float, *, rtol: float = 1e-10) -> LevelS
 
 def heteroclinic_level(psi_tilde: float, branch: str = "small") -> tuple[float, float]:
     """(x1, C~) of the heteroclinic pair: x1 solves (144), x1^2 + psi~ - 1 + sqrt2 x1 cot(sqrt2 x1) = 0,
-    and C~ = 2 x1^2/sin^2(sqrt2 x1) - (1 - psi~)^2 = x1^4 + 2 psi~ x1^2 ((143), ERRATA 29).
+    and C~ = 2 x1^2/sin^2(sqrt2 x1) - (1 - psi~)^2 = x1^4 + 2 psi~ x1^2 ((143), docs/errata.md #29).
 
     The left side of (144) rises on (0, pi/(2 sqrt2)) from psi~ to pi^2/8 + psi~ - 1 and then falls to
     -infinity at pi/sqrt2; ``branch`` 'small' is the root below pi/(2 sqrt2) (the perversion's
-    connection), 'large' the one above (ERRATA 30).  Both need 1 - pi^2/8 < psi~ < 0.
+    connection), 'large' the one above (docs/errata.md #30).  Both need 1 - pi^2/8 < psi~ < 0.
     """
     p = check_real("psi_tilde", psi_tilde, lo=PSI_TILDE_MIN, hi=0.0,
-                   why=" (1 - pi^2/8 < psi~ < 0: where the connection exists, ERRATA 30)")
+                   why=" (1 - pi^2/8 < psi~ < 0: where the connection exists, docs/errata.md #30)")
     check_choice("branch", branch, ("small", "large"))
 
     def f(x: float) -> float:
@@ -292,6 +292,17 @@ def _flow(p: float, start: NDArray, t_max: float, stop_y: bool) -> tuple[NDArray
     return t, sol.sol(t).T
 
 
+def _leaving(xs: NDArray, x_f: float, p: float, m: tuple[float, float], d: int) -> NDArray:
+    """explicit_orbit next to the saddle x_f, where Q has a double zero and is lost in rounding (even
+    below 0): where Q < 1e-12, y = d sqrt(Q) is taken from the expansion
+    Q = (x_f^2 + psi~)(x - x_f)^2 (1 + O(x - x_f)), whose relative error there is below 1e-5."""
+    pts = explicit_orbit(xs, p, *m, sign=d)
+    Q2 = (x_f * x_f + p) * (xs - x_f) ** 2
+    bad = ~np.isfinite(pts[:, 1]) | (Q2 < 1e-12)
+    pts[bad, 1] = d * math.sqrt(x_f * x_f + p) * np.abs(xs[bad] - x_f)
+    return pts
+
+
 def orbits_from(psi_tilde: float, x_f: float, *, delta: float = 1e-7, t_max: float = 400.0) -> list[Zeta3Orbit]:
     """The orbits leaving the saddle (x_f, 0, 0) on its level set, one per side of x_f.
 
@@ -313,11 +324,11 @@ def orbits_from(psi_tilde: float, x_f: float, *, delta: float = 1e-7, t_max: flo
         xt = _next_zero(x_f, d, p, m, skip=1e-6)
         if xt is None:
             xs = x_f + d * np.geomspace(delta, abs(d * _x_bound(p, m) - x_f), 400)
-            pts = explicit_orbit(xs, p, *m, sign=d)
+            pts = _leaving(xs, x_f, p, m, d)
             out.append(Zeta3Orbit("unbounded", p, C, m, np.full(xs.size, np.nan), pts,
                                   (min(x_f, xs[-1]), max(x_f, xs[-1])), None, 0.0))
             continue
-        start = explicit_orbit(np.array([x_f + d * delta]), p, *m, sign=d)[0]
+        start = _leaving(np.array([x_f + d * delta]), x_f, p, m, d)[0]
         t, pts = _flow(p, start, t_max, stop_y=True)
         t = t - t[-1]
         full_t = np.concatenate([t, -t[-2::-1]])
@@ -580,7 +591,7 @@ def to_physical(rod: Rod, mu: float, t: ArrayLike, xyz: ArrayLike, c5: float = 0
     """(s, X) of the rod for a zeta^3 orbit (t, (x, y, z)) at mu (and C5 = c5).
 
     (133)-(134): C2 = x/sqrt(beta), C3 = sqrt(alpha) y/beta, C4 = alpha z/beta^(3/2),
-    s = sqrt(beta/alpha) t; then W = C + P(C) (125), (y6, y7) = H2(W) (123), X~ = S Y (ERRATA 24)
+    s = sqrt(beta/alpha) t; then W = C + P(C) (125), (y6, y7) = H2(W) (123), X~ = S Y (docs/errata.md #24)
     and F3 = F~3 + phi^2 with phi = K/sqrt(Gamma) + mu.  Returns s (n,) and X (n, 6).
     """
     mu = check_real("mu", mu, hi=0.0)

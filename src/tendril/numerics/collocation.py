@@ -23,20 +23,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import ConvergenceError, Status, check_real
+from ..model import clamped as clamped_model
 from ..model.rod import Rod
 from . import kernels as kn
 from .bc import BoundaryConditions, HeteroclinicHalfOrbit
 from .manifold import Subspaces
-from .system import NUMERICAL_ERRORS, KirchhoffSystem
+from .system import NUMERICAL_ERRORS, KirchhoffSystem, kernel_params
 
 __all__ = ["BVPSolution", "solve_collocation", "collocate", "solve_half_orbit", "collocate_half_orbit",
-           "mesh_step", "MESH_STEP", "FAST_STEP", "SAFETY"]
+           "mesh_step", "MESH_STEP", "FAST_STEP", "SAFETY", "ClampedSystem", "GaussShooting", "cubic_hermite"]
 
 #: Mesh step in units of 1/|lambda| (lambda the slowest unstable eigenvalue of X+): the order-8
 #: scheme then meets 1e-10 with margin (the error estimate refines the mesh if not).
@@ -91,7 +92,7 @@ def _fail(error: ConvergenceError, s: NDArray, Y: NDArray, iterations: int, thro
     return BVPSolution(s, Y, iterations, math.nan, math.nan, math.nan, error.status, str(error))
 
 
-def solve_collocation(system: KirchhoffSystem, bc: BoundaryConditions, s: NDArray,
+def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryConditions, s: NDArray,
                       guess: Callable[[NDArray], NDArray], *, tol: float, max_iter: int = 25,
                       throw: bool = True) -> BVPSolution:
     """Newton's method for the collocation equations of ``system`` with boundary conditions ``bc``
@@ -104,14 +105,15 @@ def solve_collocation(system: KirchhoffSystem, bc: BoundaryConditions, s: NDArra
     last iterate with that status."""
     s = np.asarray(s, dtype=float)
     hs = np.diff(s)
-    N, m = hs.size, kn.GAUSS_C.size
+    N, m, d = hs.size, kn.GAUSS_C.size, system.dimension
+    kind = getattr(system, "kernel", kn.KIRCHHOFF)  # the compiled system (KirchhoffSystem: the 6-D one)
     Xs, p = system.reference, system.params
     Y = np.ascontiguousarray(guess(s), dtype=float)
     stage_s = s[:-1, None] + kn.GAUSS_C[None, :] * hs[:, None]
-    Kst = np.empty((N, m, 6))
-    kn.gauss_stage_guess(np.ascontiguousarray(guess(stage_s.ravel()).reshape(N, m, 6)), Xs, p, Kst)
-    G, c = np.empty((N, 6, 6)), np.empty((N, 6))
-    S, t = np.empty((N, 6 * m, 6)), np.empty((N, 6 * m))
+    Kst = np.empty((N, m, d))
+    kn.gauss_stage_guess(kind, np.ascontiguousarray(guess(stage_s.ravel()).reshape(N, m, d)), Xs, p, Kst)
+    G, c = np.empty((N, d, d)), np.empty((N, d))
+    S, t = np.empty((N, d * m, d)), np.empty((N, d * m))
     history = []
     status = Status.MAX_ITERATIONS
     # corrections cannot fall below the rounding of the state: ~16 ulp of its largest component
@@ -120,10 +122,16 @@ def solve_collocation(system: KirchhoffSystem, bc: BoundaryConditions, s: NDArra
     why = ""
     for it in range(1, max_iter + 1):
         try:
-            res, pmin = kn.gauss_newton_system(Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
+            if kind == kn.KIRCHHOFF:  # the 6-D kernel of fixed size (the n-generic one is slower)
+                res, pmin = kn.gauss_newton_kirchhoff(Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
+            else:
+                res, pmin = kn.gauss_newton_system(kind, Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
             rL, BL = bc.left(Y[0])
             rR, BR = bc.right(Y[-1])
-            dy, cond = kn.bvp_banded_solve(G, c, BL, -rL, BR, -rR)
+            if kind == kn.CLAMPED:  # the 13-D band (bandwidth 38): LAPACK's gbsv, the same elimination, faster
+                dy, cond = _lapack_band_solve(G, c, BL, -rL, BR, -rR)
+            else:
+                dy, cond = kn.bvp_banded_solve(G, c, BL, -rL, BR, -rR)
         except NUMERICAL_ERRORS as e:  # a floating-point failure is a failed Newton step
             why = f" ({type(e).__name__} in Newton step {it}: {e})"
             status = Status.DIVERGED
@@ -155,6 +163,20 @@ def solve_collocation(system: KirchhoffSystem, bc: BoundaryConditions, s: NDArra
     return _fail(error, s, Y, len(history), throw)
 
 
+def _lapack_band_solve(G: NDArray, c: NDArray, BL: NDArray, rL: NDArray, BR: NDArray, rR: NDArray
+                       ) -> tuple[NDArray, float]:
+    """:func:`tendril.numerics.kernels.bvp_banded_solve` by LAPACK ``dgbsv`` (band LU with partial
+    pivoting): (dy, smallest pivot / largest entry; 0 when singular)."""
+    from scipy.linalg.lapack import dgbsv
+
+    ab, b, kl, ku = kn.bvp_band_matrix(G, c, BL, rL, BR, rR)
+    amax = float(np.max(np.abs(ab)))
+    lu, _, x, info = dgbsv(kl, ku, ab, b, overwrite_ab=True, overwrite_b=True)
+    if info != 0 or not amax > 0:
+        return np.zeros((G.shape[0] + 1, G.shape[1])), 0.0
+    return x.reshape(G.shape[0] + 1, G.shape[1]), float(np.min(np.abs(lu[kl + ku]))) / amax
+
+
 def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[NDArray], NDArray], *,
               interval: tuple[float, float], step: float, tol: float, max_refine: int = 3,
               safety: float = SAFETY, throw: bool = True) -> BVPSolution:
@@ -177,7 +199,7 @@ def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[
         fine = solve_collocation(system, bc, s, guess, tol=tol, throw=throw)
         if not fine.ok:
             return fine
-        coarse = solve_collocation(system, bc, s[::2], _cubic_hermite(system, fine.s, fine.Y), tol=tol, throw=throw)
+        coarse = solve_collocation(system, bc, s[::2], cubic_hermite(system, fine.s, fine.Y), tol=tol, throw=throw)
         if not coarse.ok:
             return coarse
         est = float(np.max(np.abs(coarse.Y - fine.Y[::2]))) / 255.0
@@ -185,7 +207,7 @@ def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[
             return BVPSolution(fine.s, fine.Y, fine.iterations + coarse.iterations, fine.residual,
                                fine.correction, est)
         h = length / N * min(0.8, 0.9 * (goal / est) ** 0.125)
-        guess = _cubic_hermite(system, fine.s, fine.Y)
+        guess = cubic_hermite(system, fine.s, fine.Y)
     error = ConvergenceError(
         f"collocation error estimate {est:.3g} above {safety:g} tol = {goal:.3g} (the margin for an estimate "
         f"that can fall short) after {max_refine} mesh refinements "
@@ -208,7 +230,74 @@ def collocate_half_orbit(rod: Rod, sub: Subspaces, guess: Callable[[NDArray], ND
                      interval=(-length, 0.0), step=step, tol=tol, max_refine=max_refine)
 
 
-def _cubic_hermite(system: KirchhoffSystem, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
+@dataclass(frozen=True, eq=False)
+class ClampedSystem:
+    """The 13-component finite rod X = (x, q, F, kappa) of :mod:`tendril.model.clamped` for the
+    collocation (the compiled kernel :data:`~tendril.numerics.kernels.CLAMPED`); its reference state
+    is zero, so the deviation Y is the state X."""
+
+    rod: Rod
+    dimension: int = 13
+    kernel: int = kn.CLAMPED
+    reference: NDArray = field(init=False)
+    params: NDArray = field(init=False)
+
+    def __post_init__(self) -> None:
+        ref = np.zeros(13)
+        ref.setflags(write=False)
+        object.__setattr__(self, "reference", ref)
+        object.__setattr__(self, "params", kernel_params(self.rod))
+
+    def rhs(self, Y: NDArray) -> NDArray:
+        """X' for X of shape (13,) or (n, 13) (eqs. (2)-(3), (26)-(31))."""
+        return clamped_model.rhs(np.atleast_2d(np.asarray(Y, dtype=float)), self.rod)
+
+
+class GaussShooting:
+    """The Gauss collocation of ``system`` on the mesh ``s`` as multiple shooting: the unknowns are the
+    states at the nodes s[first[k]] (first[0] = 0, first[-1] = N), and each segment between nodes is
+    integrated by the Gauss steps of the mesh (the same discrete solution as
+    :func:`solve_collocation` on that mesh).  Keeps the stages of the last call as the start of the
+    next one.  :meth:`shoot` returns (mesh values (N+1, n), segment ends (M, n), segment derivatives
+    (M, n, n)), or raises :class:`ConvergenceError` when a stage solve fails."""
+
+    STAGE_TOL = 1e-13
+    STAGE_ITER = 12
+
+    def __init__(self, system: ClampedSystem | KirchhoffSystem, s: NDArray, first: NDArray) -> None:
+        self.system = system
+        self.s = np.asarray(s, dtype=float)
+        self.hs = np.diff(self.s)
+        self.first = np.asarray(first, dtype=np.int64)
+        n, N = system.dimension, self.hs.size
+        self.Kst = np.zeros((N, kn.GAUSS_C.size, n))
+        self._fresh = True
+
+    def shoot(self, nodes: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        sysm, n, N, M = self.system, self.system.dimension, self.hs.size, self.first.size - 1
+        nodes = np.ascontiguousarray(nodes, dtype=float).reshape(M + 1, n)
+        Y, ends, Gs = np.empty((N + 1, n)), np.empty((M, n)), np.empty((M, n, n))
+        if self._fresh:  # stages from the node states: K = g(X(node)) on its segment
+            for k in range(M):
+                self.Kst[self.first[k]:self.first[k + 1]] = sysm.rhs(nodes[k])[0]
+            self._fresh = False
+        kind = getattr(sysm, "kernel", kn.KIRCHHOFF)
+        try:
+            worst = kn.gauss_shoot(kind, nodes, self.first, self.hs, self.Kst, sysm.reference, sysm.params,
+                                   kn.GAUSS_A, kn.GAUSS_B, self.STAGE_TOL, self.STAGE_ITER, Y, ends, Gs)
+        except NUMERICAL_ERRORS as e:
+            worst, why = math.inf, f" ({type(e).__name__}: {e})"
+        else:
+            why = ""
+        if not worst <= 1e3 * self.STAGE_TOL or not np.all(np.isfinite(ends)):
+            self._fresh = True
+            raise ConvergenceError(f"the Gauss stage equations of a shooting segment did not converge (last "
+                                   f"correction {worst:.3g}){why}; take smaller continuation steps or a finer mesh",
+                                   Status.DIVERGED)
+        return Y, ends, Gs
+
+
+def cubic_hermite(system: KirchhoffSystem | ClampedSystem, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
     """Piecewise cubic Hermite interpolant of mesh values (with Y' = g(X* + Y)), as a Newton guess."""
     dY = system.rhs(Y)
 

@@ -49,6 +49,11 @@ class Subspaces:
     Qc: NDArray
 
     @functools.cached_property
+    def initial_step(self) -> float:
+        """First integration step from a start point: a tenth of the fastest linear time scale."""
+        return 0.1 / max(1.0, float(np.max(np.abs(self.Au))))
+
+    @functools.cached_property
     def Ws(self) -> NDArray:
         """The left stable subspace: the orthogonal complement of E^u + E^c (spectral projectors)."""
         return np.linalg.qr(np.column_stack([self.Qu, self.Qc]), mode="complete")[0][:, 4:]
@@ -93,7 +98,8 @@ def level_set_deviation(rod: Rod, Xs: NDArray, Y: NDArray) -> NDArray:
     """I(X* + Y) - I(X*) for the first integrals (23)-(25), shape (..., 3), without cancellation:
     each integral is quadratic, so the difference is expanded exactly in Y."""
     Y = np.asarray(Y, dtype=float)
-    rows = np.ascontiguousarray(Y.reshape(-1, 6))
+    rows = np.ascontiguousarray(Y.reshape(-1, 6)).view()
+    rows.setflags(write=False)  # one compiled specialisation: the orbits' nodes are read-only
     return kn.level_set_deviation(np.asarray(Xs, dtype=float), kernel_params(rod), rows).reshape(Y.shape[:-1] + (3,))
 
 
@@ -197,4 +203,4 @@ def amplification(helix: Helix) -> float:
 
 def initial_step(sub: Subspaces) -> float:
     """First integration step from the start point: a tenth of the fastest linear time scale."""
-    return 0.1 / max(1.0, float(np.max(np.abs(sub.Au))))
+    return sub.initial_step

@@ -7,15 +7,18 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import ConvergenceError, ParameterError
 from ..geometry.frame import rod_shape
-from ..geometry.thickness import SelfIntersection, first_self_intersection
 from ..helices.equilibria import Helix
 from ..model.solution import RodSolution, arclength
+
+if TYPE_CHECKING:  # the self-contact search (SciPy's optimize, sparse, spatial) loads when it is used
+    from ..geometry.thickness import SelfIntersection
 
 __all__ = ["RodOrbit", "arclength", "check_count"]
 
@@ -82,6 +85,8 @@ class RodOrbit(RodSolution):
         has one) plus two helix turns each side; None if it does not.  Computed on first access;
         :class:`ConvergenceError` if that window is longer than the frame integration allows (orbits
         with cores of ~1e5, towards T = 0)."""
+        from ..geometry.thickness import first_self_intersection
+
         S = self.s_core + 2.0 * self.turn_length
         try:
             return first_self_intersection(self, (-S, S))

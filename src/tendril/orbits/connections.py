@@ -1,12 +1,12 @@
 """Further connections at fixed tension: symmetric heteroclinic orbits X+ -> X- besides the simplest
-perversion, and homoclinic orbits X+ -> X+ (section 3.2, Fig. 19, section 7; ERRATA 31, 32).
+perversion, and homoclinic orbits X+ -> X+ (section 3.2, Fig. 19, section 7; docs/errata.md item 31, 32).
 
 Symmetric orbits are found by reversible shooting along the 2-D unstable manifold W^u(X+), whose
 orbits are labelled by an angle u in [0, 2 pi) (:class:`tendril.shooting.Chart`: independent of
 the start distance, smooth through T*):
 
 * heteroclinic: R1-reversible (32); the orbit meets Fix(R1) = {F1 = F2 = kappa3 = 0} at its centre,
-  where on the level set of X+ (I2 = T^2, I3 = 0) F = (0, 0, +T) or (0, 0, -T) (ERRATA 31).
+  where on the level set of X+ (I2 = T^2, I3 = 0) F = (0, 0, +T) or (0, 0, -T) (docs/errata.md item 31).
   Section: the hyperplane F1 = 0 (F1 = gamma kappa tau > 0 at X+), residual F2.
 * homoclinic: R2-reversible (33); the orbit meets Fix(R2) = {F2 = kappa2 = 0} (which contains X+).
   Section: the critical points of q(X - X+) (below), residual F2; kappa2 = 0 then follows.
@@ -25,7 +25,7 @@ q(X(s) - X+) is even about the centre of an R2-reversible orbit (the centre is a
 Fix(R2) lies in the section), and it grows monotonically along the linear tail: the count does not
 depend on the start distance.
 
-Scan and verification (NUMERICS.md: root finders hit jumps of the crossing map ~40 % of the time).
+Scan and verification (docs/numerics.md: root finders hit jumps of the crossing map ~40 % of the time).
 ``n_labels`` equally spaced orbits u are integrated (compiled DOP853, :func:`tendril.shooting.integrate`)
 through ``max_crossings`` crossings, located on the quintic Hermite interpolant between the nodes.
 Where the n-th crossing of neighbouring orbits jumps (it appears, disappears or moves by more than
@@ -57,7 +57,7 @@ Classification (on the whole orbit, both halves):
   z(s) = int F3/T runs backwards.  (Towards T -> 0, where the helix turns are nearly flat rings
   with d3 . e3 = tau/lambda small, the simplest perversion has such arcs too: 4 at kappa = 0.95.)
 * ``max_curvature``: the supremum of the curvature, the larger of its maximum over the sampled core
-  and the asymptotic kappa approached in the tails (the tight loops of NUMERICS.md have curvature
+  and the asymptotic kappa approached in the tails (the tight loops of docs/numerics.md have curvature
   1.5-2.1).
 * ``self_intersection``: where the centerline passes through itself
   (:func:`tendril.rod_contact.first_self_intersection`, computed on first access).

@@ -34,9 +34,10 @@ from ..helices.equilibria import Helix, asymptotic_helix, require_unstable_manif
 from ..model.rod import Rod, check_rod
 from ..numerics.shooting import make_chart
 from .perversion import METHODS, Perversion, _unit, check_tol, continue_perversion
-from .vocabulary import TABLE_COLUMNS, json_safe
+from .vocabulary import FAMILY_COLUMNS, TABLE_COLUMNS, json_safe
 
-__all__ = ["Family", "perversion_family", "continue_family", "PARAMETERS", "TABLE_COLUMNS", "MAX_DENSE"]
+__all__ = ["Family", "perversion_family", "continue_family", "PARAMETERS", "TABLE_COLUMNS", "FAMILY_COLUMNS",
+           "MAX_DENSE"]
 
 PARAMETERS = ("tension", "Gamma", "Lambda")
 
@@ -50,7 +51,7 @@ _CHAIN = 6
 class Family:
     """Perversions along a continued ``parameter`` with ``values``.
 
-    ``table``: dict of NumPy arrays, one entry per :data:`TABLE_COLUMNS` (``method`` is an array of
+    ``table``: dict of NumPy arrays, one entry per :data:`FAMILY_COLUMNS` (``method`` is an array of
     strings), led by a column of the parameter's values when it is not the tension.  ``family[i]`` /
     ``family.members`` give the :class:`Perversion` objects; unless the family was computed with
     ``dense=True`` they are recomputed on demand, exactly: a shooting member from its label (one shot,
@@ -118,6 +119,7 @@ class Family:
 
         return [("members", len(self)), ("parameter", self.parameter), ("failed", int(np.count_nonzero(~ok))),
                 ("kappa range", span("kappa")), ("width range", span("width")),
+                ("self-intersecting members", int(np.count_nonzero(tb["self_intersecting"][ok] == 1.0))),
                 ("length excess range", span("length_excess")), ("max kappa3", worst("max_kappa3")),
                 ("methods", {m: int(np.sum(tb["method"] == m)) for m in sorted(set(tb["method"].tolist()))}),
                 ("max first-integral drift", worst("drift")), ("max end distance", worst("end_distance")),
@@ -399,7 +401,7 @@ def _table(members: Sequence[Perversion | _Member | Failure]) -> dict[str, NDArr
     rows = []
     for pv in members:
         if isinstance(pv, Failure):
-            rows.append((*[math.nan] * (len(TABLE_COLUMNS) - 1), "failed"))
+            rows.append((*[math.nan] * (len(FAMILY_COLUMNS) - 1), "failed"))
             continue
         if isinstance(pv, _Member):
             if pv.row is None:  # pragma: no cover - members are made with their rows
@@ -407,7 +409,7 @@ def _table(members: Sequence[Perversion | _Member | Failure]) -> dict[str, NDArr
             rows.append(pv.row)
             continue
         rows.append(tuple(pv.record().values()))
-    cols: list[tuple[Any, ...]] = list(zip(*rows, strict=True)) if rows else [() for _ in TABLE_COLUMNS]
-    table = {c: np.array(col, dtype=float) for c, col in zip(TABLE_COLUMNS[:-1], cols[:-1], strict=True)}
+    cols: list[tuple[Any, ...]] = list(zip(*rows, strict=True)) if rows else [() for _ in FAMILY_COLUMNS]
+    table = {c: np.array(col, dtype=float) for c, col in zip(FAMILY_COLUMNS[:-1], cols[:-1], strict=True)}
     table["method"] = np.array(cols[-1], dtype=str)
     return table

@@ -1,7 +1,7 @@
 """Periodic chains of perversions: R1- and R2-reversible periodic orbits of (26)-(31) with two
 perversions of alternating handedness per period, converging to the perversion as the period
 grows (section 3.2: "a family of periodic orbits with arbitrary period converging to the
-heteroclinic orbit"; ERRATA 31).
+heteroclinic orbit"; docs/errata.md item 31).
 
 Symmetry.  If X(-s) = R1 X(s) (centre of a perversion at s = 0, on Fix(R1) = {F1 = F2 = kappa3 = 0})
 and X(2q - s) = R2 X(s) (middle of a helical segment at s = q, on Fix(R2) = {F2 = kappa2 = 0}), then
@@ -13,7 +13,7 @@ of the orbit follows from the symmetries.
 
 The family.  At fixed tension T = |F| the chains form one branch, parametrised by the quarter
 period q: it starts at the straight rod (0, 0, T, 0, 0, 0) with P = 2 pi/omega,
-omega^2 = (K^2/Gamma - T)/Lambda (ERRATA 10: the imaginary pair of the straight rod), and tends to
+omega^2 = (K^2/Gamma - T)/Lambda (docs/errata.md item 10: the imaginary pair of the straight rod), and tends to
 the perversion as P -> infinity, where the distance of X(0) from the perversion's symmetry point
 decays like exp(-sigma P/2) (sigma +- i nu the eigenvalues at X+-) and I1 oscillates about I1(X+)
 with a period 2 pi/nu in P.  Discrete members are picked from the branch by one more condition:
@@ -22,7 +22,7 @@ with a period 2 pi/nu in P.  Discrete members are picked from the branch by one 
   the chains that join the same helices.  K = Lambda = 1, Gamma = 0.75, mu = -0.1: P = 18.8253,
   31.8095, 45.0353, ...
 * ``fix="kappa1"``: kappa1(0) equal to that of the perversion's symmetry point.  This is the reading
-  that reproduces the periods 19.78, 32.91, 46.13 of NUMERICS.md (mu = -0.1), presumably a
+  that reproduces the periods 19.78, 32.91, 46.13 of docs/numerics.md (mu = -0.1), presumably a
   continuation that kept kappa1(0) fixed.
 
 In both readings consecutive members are spaced by 2 pi/nu in P (pi/(2 nu) in the quarter period),
@@ -242,7 +242,7 @@ def _branch(rod: Rod, helix: Helix, Xh: NDArray, q_max: float | None, step: floa
     """The chain branch F(kappa(0), q) = (F2(q), kappa2(q)) = 0 (:meth:`_Quarter.shoot`) followed by
     natural continuation in q (:func:`tendril.continuation.natural`, linear predictor, steps of at
     most ``step`` halved down to step/1000) from the perversion's centre at q_max down towards the
-    straight rod at q_end = (pi/2)/omega (ERRATA 10), where it meets the trivial branch kappa = 0 at
+    straight rod at q_end = (pi/2)/omega (docs/errata.md item 10), where it meets the trivial branch kappa = 0 at
     a pitchfork with kappa(0) ~ sqrt(q - q_end).  The straight rod solves the conditions for every
     q, and the mirror branch (-kappa2) bifurcates there too: a step that lands on either is rejected
     (and halved)."""

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -39,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._frozen import immutable
 from .._validate import ConvergenceError, ParameterError, check_choice, check_real
-from ..continuation import Failure
+from ..continuation import Failure, follow
 from ..helices.equilibria import (
     Helix,
     SpectrumRange,
@@ -67,7 +68,7 @@ from ..numerics.shooting import (
     solve_label,
 )
 from .base import RodOrbit
-from .vocabulary import TABLE_COLUMNS, json_safe, labelled
+from .vocabulary import FAMILY_COLUMNS, json_safe, labelled
 
 __all__ = ["Perversion", "PerversionDiagnostics", "solve_perversion", "continue_perversion", "METHODS",
            "WIDTH_FRACTION", "TOL_RANGE", "check_tol"]
@@ -251,6 +252,31 @@ class Perversion(RodOrbit):
         midpoints, then located on the interpolant)."""
         return -2.0 * float(self._summary[0]) / self._k
 
+    @functools.cached_property
+    def width_smooth(self) -> float:
+        """Width from the decay rate: twice the |s| at which the envelope A exp(sigma (s - s0)) of the
+        linearised tail X - X+ = Qu exp(Au (s - s0)) xi (its slowest mode: sigma the real part of
+        the slowest unstable eigenvalue, A the largest singular value of its real and imaginary
+        parts) reaches WIDTH_FRACTION |X+ - X-|, in the scale-free units of :attr:`width`.  It
+        varies smoothly with the tension where :attr:`width` jumps by whole turns of the tail's
+        oscillation; it is not defined at T* itself (the two modes merge there)."""
+        lam, V = np.linalg.eig(self._half.sub.Au)
+        j = int(np.argmin(lam.real))
+        c = np.linalg.solve(V, self._half.xi.astype(complex))
+        w = (2.0 if abs(lam[j].imag) > 0.0 else 1.0) * c[j] * (self._half.sub.Qu @ V[:, j])
+        A = float(np.linalg.svd(np.column_stack([w.real, w.imag]), compute_uv=False)[0])
+        h = self._uhelix
+        thr = WIDTH_FRACTION * float(np.linalg.norm(h.state - h.state_minus))
+        u = self._half.s0 + math.log(thr / A) / float(lam[j].real)
+        return -2.0 * u / self._k
+
+    @functools.cached_property
+    def _self_intersecting(self) -> bool:
+        """Whether the centerline passes through itself (:func:`tendril.geometry.thickness.core_self_intersects`)."""
+        from ..geometry.thickness import core_self_intersects  # scipy.spatial: on first use
+
+        return core_self_intersects(self)
+
     @property
     def max_twist_density(self) -> float:
         """Supremum of kappa3 along the orbit (the overshoot of the twist density beyond tau where there
@@ -330,17 +356,18 @@ class Perversion(RodOrbit):
                       "pitch": h.pitch, "spectrum": h.spectrum, "rates": list(h.rates)},
             "summary": {"symmetry_point": X0.tolist(), "kappa1_0": float(X0[3]), "kappa2_0": float(X0[4]),
                         "curvature_0": float(math.hypot(X0[3], X0[4])), "width": self.width,
-                        "total_twist": self.total_twist, "length_excess": self.length_excess,
-                        "max_kappa3": self.max_twist_density, "s_core": self.s_core},
+                        "width_smooth": self.width_smooth, "total_twist": self.total_twist, "length_excess": self.length_excess,
+                        "max_kappa3": self.max_twist_density, "s_core": self.s_core,
+                        "self_intersecting": self._self_intersecting},
             "diagnostics": {"method": d.method, "iterations": d.iterations, "time_s": d.time_s, "tol": d.tol,
                             "drift": d.first_integral_drift, "end_distance": d.end_distance,
                             "connection_residual": d.connection_residual, "error_estimate": d.error_estimate},
         }
 
     def record(self) -> dict[str, Any]:
-        """The flat row of this perversion in the family table (:data:`TABLE_COLUMNS`)."""
+        """The flat row of this perversion in the family table (:data:`FAMILY_COLUMNS`)."""
         flat = {k: v for sec in self.sections().values() for k, v in sec.items()}
-        return {k: flat[k] for k in TABLE_COLUMNS}
+        return {k: flat[k] for k in FAMILY_COLUMNS}
 
     def to_dict(self) -> dict[str, Any]:
         """:meth:`sections` as JSON values: a NaN is null, with its reason under "null_reasons"."""
@@ -550,12 +577,14 @@ def _by_shooting(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[fl
             shot, it = shoot_from_scratch(rod, sub, chart, helix.tension, rtol=rtol, tol=tol, center=label,
                                           half_width=0.5)
     if shot is None:
-        # finer rescans and the fine scan of find_connections (~1500 shots) only where orbits are
-        # short: as T -> 0 they are long and the continuation from the anchor is far cheaper
+        # the finest rescan and the fine scan of find_connections (~1500 shots) only where orbits are
+        # short: as T -> 0 a shot integrates ~1e5 steps and more
         short = _slow_rate(helix) > 0.05
+        if not anchored:
+            _announce_long_solve(helix, sub)
         try:
             shot, it = shoot_from_scratch(rod, sub, chart, helix.tension, rtol=rtol, tol=tol,
-                                          scans=SCRATCH_SCANS if short else SCRATCH_SCANS[:1])
+                                          scans=SCRATCH_SCANS if short else SCRATCH_SCANS[:2])
         except ConvergenceError as scratch_error:
             found = _by_connection_scan(rod, helix, sub, chart, rtol, tol) if short else None
             if found is not None:
@@ -566,6 +595,30 @@ def _by_shooting(rod: Rod, helix: Helix, sub: Subspaces, previous: list[tuple[fl
                 return _from_anchor(rod, helix, "shooting", tol, t0)
     return Perversion(rod, helix, sub, shot.s - shot.s[-1], shot.Y, method="shooting", iterations=it,
                       time_s=time.perf_counter() - t0, tol=tol, label=shot.label, rtol=rtol)
+
+
+#: Half orbits longer than this (units K = 1) make a solve from scratch take seconds: it says so
+#: (:func:`_announce_long_solve`).  Measured (benchmarks/perversion.py, 2-core machine): ~0.3 s at
+#: a length of 2e4 (T = 1e-3), ~5 s at 2e5 (T = 1e-4), the cost growing like length^1.1.
+LONG_ORBIT = 8e4
+
+
+def _announce_long_solve(helix: Helix, sub: Subspaces) -> None:
+    """One stderr line before a solve from scratch that will take more than ~2 s, saying why: the
+    length of the half orbit ln(1/START_DISTANCE)/a (a the mean unstable rate at X+), which grows
+    like 1/T as T -> 0."""
+    a = 0.5 * float(sub.Au[0, 0] + sub.Au[1, 1])
+    length = math.log(1.0 / _shooting.START_DISTANCE) / a if a > 0 else math.inf
+    if not length > LONG_ORBIT:
+        return
+    seconds = 0.3 * (length / 2e4) ** 1.1
+    try:
+        sys.stderr.write(f"tendril: the perversion at T = {helix.tension:.6g} takes ~{seconds:.2g} s to solve from "
+                         f"scratch: its half orbit is ~{length:.2g} long (the tail grows at the rate {a:.3g}, "
+                         "like T), and each shot integrates all of it\n")
+        sys.stderr.flush()
+    except (OSError, ValueError):  # stderr closed: nothing to tell
+        pass
 
 
 def _by_connection_scan(rod: Rod, helix: Helix, sub: Subspaces, chart: Chart, rtol: float,
@@ -705,17 +758,21 @@ def _anchor_kappa(rod: Rod, kappa: float) -> float:
     return k if lo < k < hi else 0.5 * (lo + hi)
 
 
+#: Ratio of the asymptotic curvatures of successive members on the path from the anchor (a failed
+#: step is halved).
+_ANCHOR_RATIO = 0.5
+
+
 def _from_anchor(rod: Rod, helix: Helix, method: str, tol: float, t0: float) -> Perversion:
-    """Continuation in kappa from the anchor (:func:`_anchor_kappa`) to ``helix``: geometric steps,
-    shooting while it resolves the connection, then ``method``; a failed step is halved.  Where
+    """Continuation in kappa from the anchor (:func:`_anchor_kappa`) to ``helix``: geometric steps
+    (ratio :data:`_ANCHOR_RATIO`), shooting while it resolves the connection, then ``method``; a
+    failed step is halved (:func:`tendril.continuation.follow`).  Where
     shooting cannot meet ``tol`` at the anchor (tol < ANCHOR_TOL near T*), the anchor is shot to
     ANCHOR_TOL and the continuation goes on by collocation."""
     if method == "collocation" or helix.spectrum == "real":
         _check_reach(helix)  # before the path, which would take minutes to fail
     k_a, k_t = _anchor_kappa(rod, helix.curvature), helix.curvature
-    ratio = 0.9
-    n = max(2, math.ceil(abs(math.log(k_t / k_a)) / -math.log(ratio)))
-    path = list(np.geomspace(k_a, k_t, n + 1))[1:]
+    n = max(2, math.ceil(abs(math.log(k_t / k_a)) / -math.log(_ANCHOR_RATIO)))
     h_a = asymptotic_helix(rod, kappa=k_a)
     tail_a = _tail_length(h_a)
     if not tail_a <= MAX_TAIL:
@@ -734,23 +791,28 @@ def _from_anchor(rod: Rod, helix: Helix, method: str, tol: float, t0: float) -> 
             raise
         anchor = _by_shooting(rod, h_a, sub_a, [], k_a, ANCHOR_TOL, t0, anchored=True)
         path_method = "collocation"
-    done: list[tuple[float, Perversion]] = [(k_a, anchor)]
+    # natural continuation (tendril.continuation.follow: a failed step is halved) in log(kappa), the
+    # variable of the geometric path, in which both the labels and the orbits (their tails scaled by
+    # the slow rate) change smoothly
+    x_a, x_t = math.log(k_a), math.log(k_t)
+    xs = np.linspace(x_a, x_t, n + 1)
     its = anchor.diagnostics.iterations
-    while path:
-        k = float(path[0])
-        final = len(path) == 1
-        hk = helix if final else asymptotic_helix(rod, kappa=k)
+
+    def solve(x: float, previous: list[tuple[float, Perversion]]) -> Perversion:
+        nonlocal its
+        if x == x_a:
+            return anchor
+        final = x == x_t
+        hk = helix if final else asymptotic_helix(rod, kappa=math.exp(x))
         m = (path_method if method == "auto" else method) if final else path_method
-        try:
-            pv = _continue(rod, hk, done[-4:], k, m, tol, t0)
-        except ConvergenceError:
-            if not done or abs(math.log(k / done[-1][0])) < 1e-4:
-                raise
-            path.insert(0, math.sqrt(k * done[-1][0]))  # halve the step
-            continue
-        its += pv.diagnostics.iterations
-        done.append((k, pv))
-        path.pop(0)
+        member = _continue(rod, hk, previous[-4:], x, m, tol, t0)
+        its += member.diagnostics.iterations
+        return member
+
+    members = follow(xs, solve, start=0 if x_a < x_t else n, chain=4, max_halvings=12)
+    pv = members[-1]
+    if not isinstance(pv, Perversion):  # pragma: no cover - follow raises with throw=True
+        raise ConvergenceError(f"the continuation from the anchor failed: {pv}")
     d = pv.diagnostics
     return Perversion(rod, helix, pv._sub, pv._s, pv._Y, method=d.method, iterations=its,
                       time_s=time.perf_counter() - t0, tol=tol, error_estimate=d.error_estimate,

@@ -16,12 +16,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["TABLE_COLUMNS", "LABELS", "json_safe", "labelled", "scalar_rows"]
+__all__ = ["FAMILY_COLUMNS", "TABLE_COLUMNS", "LABELS", "DIMENSIONS", "FIXED_UNITS", "json_safe", "labelled", "scalar_rows"]
 
 #: Columns of the family table and the flat record of one perversion, in order.
-TABLE_COLUMNS = ("T", "mu", "kappa", "tau", "kappa1_0", "kappa2_0", "curvature_0", "width", "total_twist",
-                 "length_excess", "max_kappa3", "s_core", "drift", "end_distance", "connection_residual",
-                 "error_estimate", "iterations", "time_s", "method")
+FAMILY_COLUMNS = ("T", "mu", "kappa", "tau", "kappa1_0", "kappa2_0", "curvature_0", "width", "width_smooth",
+                  "total_twist", "length_excess", "max_kappa3", "s_core", "self_intersecting", "drift", "end_distance",
+                  "connection_residual", "error_estimate", "iterations", "time_s", "method")
+#: The columns family sweeps store (tendril.sweep reads this name, kept from 0.1.0, and describes each
+#: column in tendril.sweep.dataset.QUANTITIES): the whole family table.
+TABLE_COLUMNS = FAMILY_COLUMNS
 
 #: key -> the label the CLI prints for it
 LABELS: dict[str, str] = {
@@ -34,7 +37,40 @@ LABELS: dict[str, str] = {
     "method": "method", "iterations": "iterations", "time_s": "time (s)", "tol": "tol",
     "drift": "first-integral drift", "end_distance": "end distance", "connection_residual": "connection residual",
     "error_estimate": "error estimate",
+    "width_smooth": "width (decay rate, smooth)", "self_intersecting": "self-intersecting",
+    "curvature": "asymptotic curvature kappa", "torsion": "torsion tau", "force": "force F at +inf",
+    "moment": "moment M at +inf", "invariants": "invariants I1, I2, I3", "eigenvalues": "eigenvalues",
+    "handedness": "handedness of X+", "T_star": "T* (spectrum turns real)", "critical_tension": "critical tension K^2/Gamma",
+    "extension": "extension d", "fraction": "fraction delta = dK/(2 pi)", "stiffness": "spring constant dT/dd",
+    "hooke_tension": "ideal (Hooke) tension", "hooke_h": "h = Gamma EI1 K^2 (per unit delta)",
+    "rest_fraction": "rest fraction delta0", "hooke_delta": "Hooke constant dT/ddelta",
+    "D": "rod diameter D", "kappa_max": "kappa_max (tightest helix)", "tau_at_kappa_max": "tau at kappa_max",
+    "tension_min": "tension_min", "active": "active constraint", "D0": "critical diameter D0",
+    "optimal_kappa": "optimal helix kappa", "optimal_tau": "optimal helix tau",
+    "pitch_over_radius": "optimal pitch/radius", "max_diameter": "max admissible diameter",
+    # finite clamped rods (tendril.finite, issue 9)
+    "L": "rod length L", "turns": "natural turns N", "z": "end distance z", "rotation": "end rotation n (turns)",
+    "torque": "axial end moment m3(L)", "perversions": "perversions", "max_curvature": "max curvature",
+    "energy": "elastic energy", "Tw": "twist Tw", "Wr": "writhe Wr (Fuller, closure along e3)",
+    "Lk": "link Lk = Tw + Wr", "bc_residual": "boundary-condition residual", "norm_drift": "quaternion-norm drift",
+    "wrench_drift": "force/moment drift", "intervals": "mesh intervals", "helix_turns": "turns of each helix",
 }
+
+#: key -> the kind of quantity (:data:`tendril.model.rod.SI_UNITS`) it is, for the CLI's units column
+#: and SI output; keys not listed are pure numbers (or, as mu, stay in scaled units).
+DIMENSIONS: dict[str, str] = {
+    **dict.fromkeys(("T", "force", "T_star", "critical_tension", "tension_min", "hooke_tension", "hooke_h"),
+                    "force"),
+    **dict.fromkeys(("kappa", "tau", "curvature", "torsion", "kappa1_0", "kappa2_0", "curvature_0", "max_kappa3",
+                     "kappa_max", "tau_at_kappa_max", "optimal_kappa", "optimal_tau", "K", "tau0"), "curvature"),
+    **dict.fromkeys(("radius", "pitch", "width", "width_smooth", "length_excess", "s_core", "extension", "D", "D0",
+                     "max_diameter"), "length"),
+    "moment": "moment", "stiffness": "stiffness", "rates": "curvature",
+    "L": "length", "z": "length", "torque": "moment", "energy": "moment", "max_curvature": "curvature",
+}
+
+#: key -> unit of quantities that have one unit in every system (scaled or SI)
+FIXED_UNITS: dict[str, str] = {"time_s": "s", "total_twist": "rad"}
 
 
 def json_safe(value: Any) -> Any:

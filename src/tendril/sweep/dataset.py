@@ -76,6 +76,9 @@ QUANTITIES: dict[str, tuple[str, str]] = {
     "kappa2_0": ("K", "kappa2 at the symmetry point s = 0 of the perversion"),
     "curvature_0": ("K", "curvature sqrt(kappa1^2 + kappa2^2) at the symmetry point s = 0"),
     "width": ("1/K", "perversion width: arclength over which |X(s) - X+-| exceeds 1 % of |X+ - X-|"),
+    "width_smooth": ("1/K", "perversion width from the decay rate: twice the |s| at which the envelope of the "
+                     "linearised tail reaches 1 % of |X+ - X-| (smooth in T; undefined at T*)"),
+    "self_intersecting": ("1", "1 where the centerline passes through itself (at a symmetric pair s, -s), else 0"),
     "total_twist": ("rad", "integral of kappa3 over the line net of the helices' +-tau (0 by the symmetry R1)"),
     "length_excess": ("1/K", "axial length of the perverted rod minus that of a helix of the same arclength"),
     "max_kappa3": ("K", "largest twist density kappa3 along the perversion"),
@@ -102,19 +105,19 @@ QUANTITIES: dict[str, tuple[str, str]] = {
               "+-rho1, +-rho2, rho1 <= rho2) at X+-"),
     "rate2": ("K", "nu (spectrum 'complex') or rho2 (spectrum 'real') at X+-"),
     "spectrum": ("", "'complex' (T < T*: oscillatory tails), 'real' (T > T*) or 'imaginary' (thin ribbons with "
-                 "large Gamma: no exponential tails) eigenvalues at X+- (ERRATA 9)"),
+                 "large Gamma: no exponential tails) eigenvalues at X+- (docs/errata.md #9)"),
     # T* and the critical diameter, per rod
-    "T_star": ("EI1 K^2", "T*: tension above which the nonzero eigenvalues at X+- are real (ERRATA 9)"),
+    "T_star": ("EI1 K^2", "T*: tension above which the nonzero eigenvalues at X+- are real (docs/errata.md #9)"),
     "T_star_over_Tc": ("1", "T*/Tc with Tc = K^2/Gamma, the tension at which the straight rod loses stability"),
     "D0": ("1/K", "critical diameter D0 = (4 + Gamma tau_o^2)/(2K) between turn contact and kappa <= 2/D "
-           "(ERRATA 16; independent of Lambda)"),
+           "(docs/errata.md #16; independent of Lambda)"),
     # self-contact limits of the asymptotic helices (tendril.helices.contact.self_contact_limit)
     "kappa_max": ("K", "largest asymptotic curvature at which the helices X+- of diameter D are free of "
                   "self-contact (section 3.4; independent of Lambda)"),
     "contact_tau": ("K", "torsion of the helix at kappa_max"),
     "tension_min": ("EI1 K^2", "smallest tension at which the asymptotic helices X+- of a rod of diameter D are "
                     "free of self-contact: consecutive cross-sections do not overlap (kappa <= 2/D, (72)) and "
-                    "consecutive turns do not touch ((80)-(83), ERRATA 16); the perversion's core is not "
+                    "consecutive turns do not touch ((80)-(83), docs/errata.md #16); the perversion's core is not "
                     "checked; independent of Lambda"),
     "tension_min_over_Tc": ("1", "tension_min/Tc, Tc = K^2/Gamma"),
     "active": ("", "the constraint that sets the limit: 'turn contact' (D < D0) or 'kappa <= 2/D' (D >= D0)"),

@@ -2,7 +2,7 @@
 the model, and the split into blocks (the chunks of the store that are computed and written whole).
 
 An axis is a strictly increasing tuple of finite floats.  Its valid range is that of the rod
-parameter or the quantity it stands for: ``Gamma`` in (0, 4/3) (the perversion regime, ERRATA 8),
+parameter or the quantity it stands for: ``Gamma`` in (0, 4/3) (the perversion regime, docs/errata.md #8),
 ``Lambda`` > 0, ``T`` > 0 (the tension) and ``D`` > 0 (the rod diameter); a kind may bound them
 further (the family's tensions below K^2/Gamma, the diameters of the helix kind above ``D_MIN``/K).
 """
@@ -28,7 +28,7 @@ Axis = tuple[float, ...]
 
 #: axis -> (lower bound, upper bound or None, text of the valid range); bounds are open
 AXIS_RANGES: dict[str, tuple[float, float | None, str]] = {
-    "Gamma": (0.0, GAMMA_SUPERCRITICAL, "(0, 4/3) (the perversion regime, ERRATA 8)"),
+    "Gamma": (0.0, GAMMA_SUPERCRITICAL, "(0, 4/3) (the perversion regime, docs/errata.md #8)"),
     "Lambda": (0.0, None, "> 0 (I2/I1)"),
     "T": (0.0, None, "> 0 (tension, EI1 K^2)"),
     "D": (0.0, None, "> 0 (rod diameter, 1/K)"),

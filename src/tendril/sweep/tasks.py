@@ -6,9 +6,9 @@ xarray or Zarr, so a worker needs only tendril and NumPy to run them.
   :func:`tendril.perversion_family` with ``throw=False``: a member that fails is recorded with its
   :class:`tendril.Status` and reason, NaN in its row.
 * :func:`helix_task`: a block of rods (Gamma x Lambda): for each the asymptotic helices at the
-  tensions T (eqs. (50)-(57), :func:`tendril.asymptotic_helix`), T* (ERRATA 9,
+  tensions T (eqs. (50)-(57), :func:`tendril.asymptotic_helix`), T* (docs/errata.md #9,
   :func:`tendril.T_star`), the critical diameter D0 and the self-contact limits at the diameters D
-  (section 3.4, ERRATA 16, :func:`tendril.helices.contact.self_contact_limit`).  The helpers are
+  (section 3.4, docs/errata.md #16, :func:`tendril.helices.contact.self_contact_limit`).  The helpers are
   scalar, so the block is a loop over its points.
 * ``warm_up_*``: what a worker runs once before the sweep: the first call of the compiled kernels
   (numba compiles them, or loads them from its on-disk cache); returns the seconds it took.

@@ -1,16 +1,20 @@
 """Deferred compilation of the kernels: :func:`jit` registers a function, and the first call of any
-kernel compiles them all with ``numba.njit(nogil=True)`` and an on-disk cache (machine code stored
-on disk: a few seconds once, then a fraction of a second per process).  Without numba they run as
+kernel makes all of them ``numba.njit(nogil=True)`` dispatchers with an on-disk cache, each compiled
+for the argument types of its first call, or loaded from the cache (machine code stored on disk: a
+few seconds once, then a fraction of a second per process; a call compiles only what it reaches).  Without numba they run as
 Python, correct but some 400 times slower (said once on stderr).  Hand-written because numba
 compiles at decoration time otherwise, and ``import tendril`` must stay light.
 
 Kernels call each other across the method modules; once compiled, every module's global that names
 a registered kernel is replaced by its compiled version, so that numba resolves the compiled one.
 
-The cache (:class:`numba.core.caching.FunctionCache` with two more places to look and two guards):
+The cache (:class:`numba.core.caching.FunctionCache` with three more places to look and two guards):
 
-* where numba itself would cache (``NUMBA_CACHE_DIR``, the ``__pycache__`` beside the kernels, the
-  user's cache folder ``$XDG_CACHE_HOME/numba``), if one of them is writable;
+* ``NUMBA_CACHE_DIR`` if set, else the ``__pycache__`` beside the kernels if it is writable (a
+  source checkout or editable install), else tendril's folder in the user's cache directory
+  (``$XDG_CACHE_HOME/tendril/numba``, by default ``~/.cache/tendril/numba``; the platform's
+  equivalent elsewhere): a non-editable installation into a read-only site-packages caches there;
+* else numba's own user-wide folder (``$XDG_CACHE_HOME/numba``), if writable;
 * else a private folder ``<tempdir>/tendril-numba-<uid>`` (mode 0700, used only if it belongs to
   this user and nobody else may write it: it holds pickled machine code);
 * else the ``__pycache__`` beside the kernels read-only: a cache built at installation is still
@@ -18,6 +22,9 @@ The cache (:class:`numba.core.caching.FunctionCache` with two more places to loo
   everything is compiled in memory (one line).
 * Wherever the cache is written, a read-only ``__pycache__`` beside the kernels is looked at too
   (a system installation's pre-built cache serves every user).
+* Compiling takes seconds (a cache miss of one of the :data:`ANNOUNCED` kernels): if it is still
+  going on after a second, one stderr line says so and for how long (:data:`COMPILE_ESTIMATE_S`);
+  small kernels compiled on their own say nothing.
 * A cache entry that cannot be read (a truncated or garbage ``.nbi``/``.nbc``: EOFError,
   UnpicklingError, ...) is dropped and recompiled, with one stderr line; a cache that cannot be
   written (disk full) is switched off for that kernel, with one line.
@@ -42,7 +49,20 @@ from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
-__all__ = ["jit", "compile_all", "note"]
+__all__ = ["jit", "compile_all", "note", "user_cache_root", "COMPILE_ESTIMATE_S", "ANNOUNCED"]
+
+#: What compiling the kernels of one solve into an empty cache takes (seconds, shooting then
+#: collocation, on a 2-core machine: benchmarks/perversion.py); said in the compile message.
+COMPILE_ESTIMATE_S = (10, 6)
+
+#: seconds a compilation may run before the message is written
+_COMPILE_NOTE_AFTER_S = 1.0
+
+#: The kernels through which a solve first compiles (shooting, the dense output, collocation): a miss
+#: of one of them arms the compile message; the small kernels compiled on their own (a second or less)
+#: never do, nor a compilation that another line already announces (an unreadable cache entry, a
+#: read-only cache).
+ANNOUNCED = {"shoot", "shoot_labels", "dop853", "hermite_coefficients", "gauss_newton_system"}
 
 #: the registered kernels, as (module name, function name, Python function)
 _KERNELS: list[tuple[str, str, Callable[..., Any]]] = []
@@ -110,13 +130,13 @@ def _import_numba(package: ModuleType) -> ModuleType | None:
     if not package.HAVE_NUMBA:
         if importlib.util.find_spec("numba") is None:
             note("no-numba", "numba is not installed: the compiled kernels run as plain Python, some 400 times "
-                             "slower (pip install 'tendril[fast]')")
+                             "slower (numba is a dependency of tendril-rods: pip install numba)")
         return None
     try:
         return importlib.import_module("numba")
     except Exception as e:  # a broken installation (e.g. built for another NumPy)
         note("no-numba", f"numba cannot be imported ({type(e).__name__}: {e}): the compiled kernels run as "
-                         "plain Python, some 400 times slower")
+                         "plain Python, some 400 times slower (reinstall numba: pip install --force-reinstall numba)")
         return None
 
 
@@ -153,6 +173,55 @@ def _private_temp_root() -> str | None:
     return root
 
 
+def user_cache_root() -> str:
+    """tendril's folder for compiled kernels in the user's cache directory: ``$XDG_CACHE_HOME/tendril/numba``
+    (``~/.cache/tendril/numba`` without it; the platform's user cache folder on macOS and Windows)."""
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    if os.name == "posix" and sys.platform != "darwin":
+        base = xdg if os.path.isabs(xdg) else os.path.join(os.path.expanduser("~"), ".cache")
+        return os.path.join(base, "tendril", "numba")
+    from numba.misc.appdirs import AppDirs  # macOS, Windows: numba's own rules for the platform
+
+    return os.path.join(AppDirs(appname="tendril", appauthor=False).user_cache_dir, "numba")
+
+
+class _CompileNote:
+    """The one stderr line for a compilation that takes long: armed at a cache miss, written by a timer
+    after :data:`_COMPILE_NOTE_AFTER_S` unless every compilation begun since has been saved (nested:
+    a kernel's callees are compiled, and saved, inside its own compilation)."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.timer: threading.Timer | None = None
+        self.where = ""
+
+    def begin(self, where: str, announce: bool = True) -> None:
+        with _LOCK:
+            self.depth += 1
+            self.where = where
+            if announce and self.timer is None and not _NOTED & {"compile", "corrupt", "in-memory"}:
+                self.timer = threading.Timer(_COMPILE_NOTE_AFTER_S, self._say)
+                self.timer.daemon = True
+                self.timer.start()
+
+    def end(self) -> None:
+        with _LOCK:
+            self.depth = max(0, self.depth - 1)
+            if self.depth == 0 and self.timer is not None:
+                self.timer.cancel()
+                self.timer = None
+
+    def _say(self) -> None:
+        if _NOTED & {"corrupt", "in-memory"}:
+            return
+        shoot, colloc = COMPILE_ESTIMATE_S
+        note("compile", f"compiling the solver kernels once, ~{shoot} s (~{colloc} s more for collocation); later "
+                        f"runs load them from the cache in {self.where}")
+
+
+_COMPILING = _CompileNote()
+
+
 def _cache_factory(numba: ModuleType) -> Callable[[Callable[..., Any]], Any] | None:
     """A function ``f -> cache`` for the dispatcher of ``f`` (None for no cache), or None when
     numba's caching internals are not as expected (then plain ``cache=True``)."""
@@ -185,6 +254,25 @@ def _cache_factory(numba: ModuleType) -> Callable[[Callable[..., Any]], Any] | N
                 return None
             return self
 
+    class UserCacheLocator(caching.UserProvidedCacheLocator):
+        """tendril's folder in the user's cache directory (:func:`user_cache_root`), if writable."""
+
+        def __init__(self, py_func: Callable[..., Any], py_file: str) -> None:
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            self._cache_path = os.path.join(user_cache_root(), self.get_suitable_cache_subpath(py_file))
+
+        @classmethod
+        def from_function(cls, py_func: Callable[..., Any], py_file: str) -> Any:
+            if not os.path.exists(py_file):
+                return None
+            self = cls(py_func, py_file)
+            try:
+                self.ensure_cache_path()
+            except OSError:
+                return None
+            return self
+
     class ReadOnlyInTreeLocator(caching.InTreeCacheLocator):
         """The ``__pycache__`` beside the source, only read (it exists, but this user cannot write it)."""
 
@@ -194,7 +282,10 @@ def _cache_factory(numba: ModuleType) -> Callable[[Callable[..., Any]], Any] | N
                 raise OSError(f"{path} is not a readable folder")
 
     class Impl(base_impl):  # type: ignore[misc,valid-type]
-        _locator_classes = [*locators, PrivateTempLocator, ReadOnlyInTreeLocator]
+        # after NUMBA_CACHE_DIR and a writable __pycache__, before numba's user-wide folder
+        _at = locators.index(caching.InTreeCacheLocator) + 1 if caching.InTreeCacheLocator in locators else 0
+        _locator_classes = [*locators[:_at], UserCacheLocator, *locators[_at:], PrivateTempLocator,
+                            ReadOnlyInTreeLocator]
 
     class Cache(caching.FunctionCache):
         """numba's per-function cache that also reads a read-only pre-built cache beside the source,
@@ -230,9 +321,18 @@ def _cache_factory(numba: ModuleType) -> Callable[[Callable[..., Any]], Any] | N
                 except Exception as e:
                     data, self._seed = None, None
                     _unreadable(_in_tree_dir(self._py_func), e, replaced=False)
+            if data is None:  # numba compiles it now, then saves it (save_overload)
+                _COMPILING.begin(self._cache_path, announce=not self._read_only
+                                 and getattr(self._py_func, "__name__", "") in ANNOUNCED)
             return data
 
         def save_overload(self, sig: Any, data: Any) -> None:
+            try:
+                self._save(sig, data)
+            finally:
+                _COMPILING.end()
+
+        def _save(self, sig: Any, data: Any) -> None:
             if self._read_only:
                 note("in-memory", f"compiling kernels in memory (again in every run): the cache beside them "
                                   f"({self._cache_path}) is read-only and there is no writable folder for it "

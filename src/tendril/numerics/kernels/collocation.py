@@ -1,18 +1,26 @@
 """Gauss-Legendre collocation (m = 4 stages, order 8 at the mesh points), condensed per interval,
 and the band solver of the mesh equations with separated boundary conditions, compiled (see
-:mod:`._jit`)."""
+:mod:`._jit`).
+
+The kernels take the dimension n of the state from the arrays and the system by its number
+``kind``: :data:`KIRCHHOFF` (the 6-D system (26)-(31) in deviation form, :mod:`.system`) or
+:data:`CLAMPED` (the 13-component finite rod (x, q, F, kappa), :mod:`.clamped`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ._jit import jit
+from .clamped import clamped_jac, clamped_rhs
 from .system import dev_rhs, jac_dev
 
-__all__ = ["GAUSS_A", "GAUSS_B", "GAUSS_C", "gauss_newton_system", "gauss_stage_guess", "gauss_update",
-           "bvp_banded_solve"]
+__all__ = ["GAUSS_A", "GAUSS_B", "GAUSS_C", "KIRCHHOFF", "CLAMPED", "gauss_newton_system", "gauss_newton_kirchhoff",
+           "gauss_stage_guess", "gauss_update", "gauss_step_maps", "gauss_shoot", "bvp_banded_solve", "bvp_band_matrix"]
 
 _GAUSS_M = 4
+#: the systems the kernels know (the ``kind`` argument)
+KIRCHHOFF = 0
+CLAMPED = 1
 
 
 def _gauss_tableau(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -30,6 +38,24 @@ def _gauss_tableau(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 GAUSS_C, GAUSS_A, GAUSS_B = _gauss_tableau(_GAUSS_M)
 assert np.allclose(GAUSS_A.sum(axis=1), GAUSS_C) and abs(GAUSS_B.sum() - 1.0) < 1e-15
+
+
+@jit
+def _system_rhs(kind, Y, Xs, p, out):
+    """Y' of the system ``kind`` at X* + Y."""
+    if kind == CLAMPED:
+        clamped_rhs(Y, Xs, p, out)
+    else:
+        dev_rhs(Y, Xs, p, 0, out)
+
+
+@jit
+def _system_jac(kind, Y, Xs, p, J):
+    """The Jacobian of the system ``kind`` at X* + Y."""
+    if kind == CLAMPED:
+        clamped_jac(Y, Xs, p, J)
+    else:
+        jac_dev(Y, Xs, p, J)
 
 
 @jit
@@ -73,9 +99,271 @@ def _lu_solve_inplace(M, R):
 
 
 @jit
-def gauss_newton_system(Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t_out):
-    """Linearise the Gauss collocation equations of Y' = g(X* + Y) on every interval and
-    eliminate the stage unknowns.
+def _clamped_work(m):
+    """The scratch arrays of :func:`_interval_clamped` for m stages: (Mw, Bw, Mq, Bq, V, U)."""
+    return (np.empty((6 * m, 6 * m)), np.empty((6 * m, 7)), np.empty((4 * m, 4 * m)), np.empty((4 * m, 11)),
+            np.empty((6, 7)), np.empty((4, 11)))
+
+
+@jit
+def _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work):
+    """:func:`_interval` for the clamped rod (n = 13), by blocks: the (F, kappa) stages do not see q
+    and x, the q stages not x, and x' = d3(q) (eqs. (2)-(3)): the stage system is block triangular
+    in the groups w = (F, kappa), q, x, with the x block the identity, and the stages never depend
+    on the mesh value of x (those columns of S are zero).  Solved group by group (a fifth of the
+    work of the full elimination).  Fills R as :func:`_interval` does; ``work`` is
+    :func:`_clamped_work` (no allocation per interval)."""
+    m = Ga.shape[0]
+    n = 13
+    res_max = 0.0
+    for j in range(m):
+        for q in range(n):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * Ki[l, q]
+            Ystage[q] = y[q] + h * acc
+        clamped_rhs(Ystage, Xs, p, gv)
+        clamped_jac(Ystage, Xs, p, J[j])
+        for q in range(n):
+            res_max = max(res_max, abs(gv[q] - Ki[j, q]))
+            R[n * j + q, n] = gv[q] - Ki[j, q]
+    for r_ in range(n * m):
+        for c in range(n):
+            R[r_, c] = 0.0
+    # w = (F, kappa): (I - h A (x) Jww) dKw = Jww dy_w + r_w; 6 columns for dy_w, 1 for t
+    Mw, Bw, Mq, Bq, V, U = work
+    for j in range(m):
+        for a in range(6):
+            row = 6 * j + a
+            for l in range(m):
+                f = -h * Ga[j, l]
+                for b in range(6):
+                    Mw[row, 6 * l + b] = f * J[j, 7 + a, 7 + b]
+            Mw[row, row] += 1.0
+            for b in range(6):
+                Bw[row, b] = J[j, 7 + a, 7 + b]
+            Bw[row, 6] = R[n * j + 7 + a, n]
+    pm = _lu_solve_inplace(Mw, Bw)
+    # q: (I - h A (x) Jqq) dKq = Jqq dy_q + Jqw (dy_w + h sum_l A_jl dKw_l) + r_q
+    # columns: dy_q (4), dy_w (6), t (1)
+    for j in range(m):
+        for b in range(6):
+            for c in range(7):
+                acc = 0.0
+                for l in range(m):
+                    acc += Ga[j, l] * Bw[6 * l + b, c]
+                V[b, c] = h * acc
+        for a in range(4):
+            row = 4 * j + a
+            for l in range(m):
+                f = -h * Ga[j, l]
+                for b in range(4):
+                    Mq[row, 4 * l + b] = f * J[j, 3 + a, 3 + b]
+            Mq[row, row] += 1.0
+            for b in range(4):
+                Bq[row, b] = J[j, 3 + a, 3 + b]
+            for c in range(7):
+                acc = 0.0
+                for b in range(6):
+                    acc += J[j, 3 + a, 7 + b] * V[b, c]
+                if c < 6:
+                    acc += J[j, 3 + a, 7 + c]
+                    Bq[row, 4 + c] = acc
+                else:
+                    Bq[row, 10] = acc + R[n * j + 3 + a, n]
+    pm = min(pm, _lu_solve_inplace(Mq, Bq))
+    # x: dKx = Jxq (dy_q + h sum_l A_jl dKq_l) + r_x; columns dy_q (4), dy_w (6), t (1)
+    for j in range(m):
+        for b in range(4):
+            for c in range(11):
+                acc = 0.0
+                for l in range(m):
+                    acc += Ga[j, l] * Bq[4 * l + b, c]
+                U[b, c] = h * acc
+        for a in range(3):
+            row = n * j + a
+            for c in range(11):
+                acc = 0.0
+                for b in range(4):
+                    acc += J[j, a, 3 + b] * U[b, c]
+                if c < 4:
+                    acc += J[j, a, 3 + c]
+                    R[row, 3 + c] = acc
+                elif c < 10:
+                    R[row, 3 + c] = acc
+                else:
+                    R[row, n] = acc + R[row, n]
+    for j in range(m):
+        for a in range(6):
+            for c in range(6):
+                R[n * j + 7 + a, 7 + c] = Bw[6 * j + a, c]
+            R[n * j + 7 + a, n] = Bw[6 * j + a, 6]
+        for a in range(4):
+            for c in range(10):
+                R[n * j + 3 + a, 3 + c] = Bq[4 * j + a, c]
+            R[n * j + 3 + a, n] = Bq[4 * j + a, 10]
+    return res_max, pm
+
+
+@jit
+def _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK):
+    """The Newton correction dK (m, 13) of the stages of one interval of the clamped rod at fixed y,
+    without the sensitivities S of :func:`_interval_clamped` (the same block elimination, one
+    right-hand side).  Returns the smallest pivot."""
+    m = Ga.shape[0]
+    n = 13
+    Mw, Bw, Mq, Bq, V, U = work
+    for j in range(m):
+        for q in range(n):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * Ki[l, q]
+            Ystage[q] = y[q] + h * acc
+        clamped_rhs(Ystage, Xs, p, gv)
+        clamped_jac(Ystage, Xs, p, J[j])
+        for q in range(n):
+            dK[j, q] = gv[q] - Ki[j, q]
+    bw = Bw[:, 6:7]
+    for j in range(m):
+        for a in range(6):
+            row = 6 * j + a
+            for l in range(m):
+                f = -h * Ga[j, l]
+                for b in range(6):
+                    Mw[row, 6 * l + b] = f * J[j, 7 + a, 7 + b]
+            Mw[row, row] += 1.0
+            bw[row, 0] = dK[j, 7 + a]
+    pm = _lu_solve_inplace(Mw, bw)
+    bq = Bq[:, 10:11]
+    for j in range(m):
+        for b in range(6):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * bw[6 * l + b, 0]
+            V[b, 0] = h * acc
+        for a in range(4):
+            row = 4 * j + a
+            for l in range(m):
+                f = -h * Ga[j, l]
+                for b in range(4):
+                    Mq[row, 4 * l + b] = f * J[j, 3 + a, 3 + b]
+            Mq[row, row] += 1.0
+            acc = dK[j, 3 + a]
+            for b in range(6):
+                acc += J[j, 3 + a, 7 + b] * V[b, 0]
+            bq[row, 0] = acc
+    pm = min(pm, _lu_solve_inplace(Mq, bq))
+    for j in range(m):
+        for b in range(4):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * bq[4 * l + b, 0]
+            U[b, 0] = h * acc
+        for a in range(3):
+            acc = dK[j, a]
+            for b in range(4):
+                acc += J[j, a, 3 + b] * U[b, 0]
+            dK[j, a] = acc
+        for a in range(4):
+            dK[j, 3 + a] = bq[4 * j + a, 0]
+        for a in range(6):
+            dK[j, 7 + a] = bw[6 * j + a, 0]
+    return pm
+
+
+@jit
+def _interval(kind, y, Ki, h, Xs, p, Ga, M, R, J, Ystage, gv, work):
+    """The stage equations K_j = g(X* + y + h sum_l A_jl K_l) of one interval, linearised and solved:
+    on return R[:, :n] = S (dK = S dy + t) and R[:, n] = t, the Newton correction of the stages at
+    fixed y.  Returns (max stage residual, smallest pivot).  ``work``: :func:`_clamped_work`."""
+    if kind == CLAMPED:
+        return _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work)
+    m = Ga.shape[0]
+    n = y.shape[0]
+    res_max = 0.0
+    for j in range(m):
+        for q in range(n):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * Ki[l, q]
+            Ystage[q] = y[q] + h * acc
+        _system_rhs(kind, Ystage, Xs, p, gv)
+        _system_jac(kind, Ystage, Xs, p, J[j])
+        for q in range(n):
+            r = gv[q] - Ki[j, q]
+            R[n * j + q, n] = r
+            res_max = max(res_max, abs(r))
+    # M = I - h (A (x) J_j) row-blockwise; RHS columns 0..n-1: J_j (for dy)
+    for j in range(m):
+        for q in range(n):
+            row = n * j + q
+            for l in range(m):
+                a = -h * Ga[j, l]
+                for r_ in range(n):
+                    M[row, n * l + r_] = a * J[j, q, r_]
+            M[row, row] += 1.0
+            for r_ in range(n):
+                R[row, r_] = J[j, q, r_]
+    pm = _lu_solve_inplace(M, R)
+    return res_max, pm
+
+
+@jit
+def gauss_newton_system(kind, Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t_out):
+    """Linearise the Gauss collocation equations of Y' = g(X* + Y) (system ``kind``) on every
+    interval and eliminate the stage unknowns.
+
+    Unknowns: mesh values Ymesh (N+1, n) and stage derivatives Kst (N, m, n).  Equations per
+    interval i (width h = hs[i]): K_j = g(X* + y_i + h sum_l A_jl K_l) and
+    y_{i+1} = y_i + h sum_j b_j K_j.  With the Newton corrections dK = S_i dy_i + t_i the mesh
+    equations become dy_{i+1} = G_i dy_i + c_i; this fills G_out (N, n, n), c_out (N, n) and
+    S_out (N, n m, n), t_out (N, n m).  Returns (max residual, smallest pivot).
+    """
+    N = hs.shape[0]
+    m = Ga.shape[0]
+    n = Ymesh.shape[1]
+    nm = n * m
+    M = np.empty((nm, nm))
+    R = np.empty((nm, n + 1))
+    J = np.empty((m, n, n))
+    Ystage = np.empty(n)
+    gv = np.empty(n)
+    work = _clamped_work(m)
+    res_max = 0.0
+    pmin = np.inf
+    for i in range(N):
+        h = hs[i]
+        rm, pm = _interval(kind, Ymesh[i], Kst[i], h, Xs, p, Ga, M, R, J, Ystage, gv, work)
+        res_max = max(res_max, rm)
+        pmin = min(pmin, pm)
+        for row in range(nm):
+            for r_ in range(n):
+                S_out[i, row, r_] = R[row, r_]
+            t_out[i, row] = R[row, n]
+        # mesh equation residual y_i + h sum b_j K_j - y_{i+1} and its condensed form
+        for q in range(n):
+            acc = 0.0
+            for j in range(m):
+                acc += Gb[j] * Kst[i, j, q]
+            rmesh = Ymesh[i, q] + h * acc - Ymesh[i + 1, q]
+            res_max = max(res_max, abs(rmesh))
+            cc = rmesh
+            for j in range(m):
+                cc += h * Gb[j] * t_out[i, n * j + q]
+            c_out[i, q] = cc
+            for r_ in range(n):
+                g = 1.0 if r_ == q else 0.0
+                for j in range(m):
+                    g += h * Gb[j] * S_out[i, n * j + q, r_]
+                G_out[i, q, r_] = g
+    return res_max, pmin
+
+
+@jit
+def gauss_newton_kirchhoff(Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t_out):
+    """:func:`gauss_newton_system` for the 6-D system (26)-(31) (:data:`KIRCHHOFF`) with the
+    dimension fixed at compile time: loops of known length, no dispatch on the system (some 3
+    times faster than the n-generic kernel, and compiled without the 13-D system).
 
     Unknowns: mesh values Ymesh (N+1, 6) and stage derivatives Kst (N, m, 6).  Equations per
     interval i (width h = hs[i]): K_j = g(X* + y_i + h sum_l A_jl K_l) and
@@ -144,62 +432,253 @@ def gauss_newton_system(Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t_ou
 
 
 @jit
-def gauss_stage_guess(Yst, Xs, p, Kst):
-    """Stage derivatives K = g(X* + Y) from stage values Yst (N, m, 6)."""
+def gauss_step_maps(kind, Ymesh, Kst, hs, Xs, p, Ga, Gb, tol, max_iter, Phi_out, G_out):
+    """The Gauss step map of every interval: y_i -> Phi_i(y_i) = y_i + h sum_j b_j K_j with the stage
+    equations solved by Newton's method at fixed y_i (from the stages Kst, updated in place) to a
+    correction below ``tol`` (at most ``max_iter`` iterations), and its derivative
+    G_i = I + h sum_j b_j S_j (implicit function theorem).  Fills Phi_out (N, n), G_out (N, n, n).
+    Returns the largest last stage correction (above ``tol``: not converged; inf: singular)."""
+    N = hs.shape[0]
+    m = Ga.shape[0]
+    n = Ymesh.shape[1]
+    nm = n * m
+    M = np.empty((nm, nm))
+    R = np.empty((nm, n + 1))
+    J = np.empty((m, n, n))
+    Ystage = np.empty(n)
+    gv = np.empty(n)
+    work = _clamped_work(m)
+    worst = 0.0
+    for i in range(N):
+        h = hs[i]
+        step = np.inf
+        for _ in range(max_iter):
+            _, pm = _interval(kind, Ymesh[i], Kst[i], h, Xs, p, Ga, M, R, J, Ystage, gv, work)
+            if pm == 0.0:
+                return np.inf
+            step = 0.0
+            for j in range(m):
+                for q in range(n):
+                    d = R[n * j + q, n]
+                    Kst[i, j, q] += d
+                    step = max(step, abs(d))
+            if step <= tol:
+                break
+        # the derivative at the converged stages
+        _, pm = _interval(kind, Ymesh[i], Kst[i], h, Xs, p, Ga, M, R, J, Ystage, gv, work)
+        if pm == 0.0:
+            return np.inf
+        worst = max(worst, step)
+        for q in range(n):
+            acc = 0.0
+            for j in range(m):
+                acc += Gb[j] * Kst[i, j, q]
+            Phi_out[i, q] = Ymesh[i, q] + h * acc
+            for r_ in range(n):
+                g = 1.0 if r_ == q else 0.0
+                for j in range(m):
+                    g += h * Gb[j] * R[n * j + q, r_]
+                G_out[i, q, r_] = g
+    return worst
+
+
+@jit
+def gauss_shoot(kind, Ynodes, first, hs, Kst, Xs, p, Ga, Gb, tol, max_iter, Ymesh_out, Yend_out, Gseg_out):
+    """Multiple shooting with Gauss steps: segment k starts at Ynodes[k] on mesh point first[k]
+    (first[-1] = N, the last mesh point) and is integrated step by step (the stage equations
+    solved by Newton's method as in :func:`gauss_step_maps`, from the stages Kst, updated in
+    place) to mesh point first[k + 1].  Fills the mesh values Ymesh_out (N+1, n) (a node's row is
+    the node; the last row the end of the last segment), the segment ends Yend_out (M, n) (so
+    Yend_out[k] - Ynodes[k + 1] is the shooting defect) and the segment derivatives
+    Gseg_out (M, n, n), the products of the step derivatives G_i.  A stage iteration stops when
+    its error (the last correction, or correction^2 / previous one once it converges
+    quadratically) is below ``tol``.  Returns the largest such error (inf: singular)."""
+    M = first.shape[0] - 1
+    m = Ga.shape[0]
+    n = Ynodes.shape[1]
+    nm = n * m
+    Mm = np.empty((nm, nm))
+    R = np.empty((nm, n + 1))
+    J = np.empty((m, n, n))
+    Ystage = np.empty(n)
+    gv = np.empty(n)
+    work = _clamped_work(m)
+    Gi = np.empty((n, n))
+    Gacc = np.empty((n, n))
+    tmp = np.zeros((n, n))
+    dK = np.empty((m, n))
+    y = np.empty(n)
+    worst = 0.0
+    for k in range(M):
+        for q in range(n):
+            y[q] = Ynodes[k, q]
+            Ymesh_out[first[k], q] = y[q]
+            for r_ in range(n):
+                Gacc[q, r_] = 1.0 if q == r_ else 0.0
+        for i in range(first[k], first[k + 1]):
+            h = hs[i]
+            step = np.inf
+            err = np.inf
+            prev = np.inf
+            for _ in range(max_iter):
+                if kind == CLAMPED:  # the correction only; the sensitivities once, below
+                    pm = _stage_correction_clamped(y, Kst[i], h, Xs, p, Ga, J, Ystage, gv, work, dK)
+                else:
+                    _, pm = _interval(kind, y, Kst[i], h, Xs, p, Ga, Mm, R, J, Ystage, gv, work)
+                    for j in range(m):
+                        for q in range(n):
+                            dK[j, q] = R[n * j + q, n]
+                if pm == 0.0:
+                    return np.inf
+                step = 0.0
+                for j in range(m):
+                    for q in range(n):
+                        Kst[i, j, q] += dK[j, q]
+                        step = max(step, abs(dK[j, q]))
+                # the error after this correction: below it, and step^2 / prev when the
+                # iteration converges quadratically (which saves the last, confirming iteration)
+                err = step
+                if prev < np.inf and step < 1e-2 * prev:
+                    err = step * step / prev
+                if err <= tol:
+                    break
+                prev = step
+            if kind == CLAMPED:
+                # the sensitivities S at the converged stages (and one more correction, below err)
+                _, pm = _interval(kind, y, Kst[i], h, Xs, p, Ga, Mm, R, J, Ystage, gv, work)
+                if pm == 0.0:
+                    return np.inf
+                for j in range(m):
+                    for q in range(n):
+                        Kst[i, j, q] += R[n * j + q, n]
+            # else the derivative from the last linearisation, at stages within the last
+            # correction of the converged ones (step <= sqrt(tol prev)): G_i is exact to O(step)
+            worst = max(worst, err)
+            for q in range(n):
+                acc = 0.0
+                for j in range(m):
+                    acc += Gb[j] * Kst[i, j, q]
+                Ymesh_out[i + 1, q] = y[q] + h * acc
+                for r_ in range(n):
+                    g = 1.0 if r_ == q else 0.0
+                    for j in range(m):
+                        g += h * Gb[j] * R[n * j + q, r_]
+                    Gi[q, r_] = g
+            for q in range(n):
+                y[q] = Ymesh_out[i + 1, q]
+                # the clamped rod's step derivatives are block triangular in (x, q, w): row q has
+                # non-zero entries from column lo on only, and so has the product
+                lo = 0
+                if kind == CLAMPED:
+                    lo = 0 if q < 3 else (3 if q < 7 else 7)
+                for r_ in range(lo, n):
+                    acc = 0.0
+                    for l in range(lo, n):
+                        acc += Gi[q, l] * Gacc[l, r_]
+                    tmp[q, r_] = acc
+            for q in range(n):
+                for r_ in range(n):
+                    Gacc[q, r_] = tmp[q, r_]
+        for q in range(n):
+            Yend_out[k, q] = y[q]
+            for r_ in range(n):
+                Gseg_out[k, q, r_] = Gacc[q, r_]
+    return worst
+
+
+@jit
+def gauss_stage_guess(kind, Yst, Xs, p, Kst):
+    """Stage derivatives K = g(X* + Y) from stage values Yst (N, m, n)."""
     N, m = Yst.shape[0], Yst.shape[1]
     for i in range(N):
         for j in range(m):
-            dev_rhs(Yst[i, j], Xs, p, 0, Kst[i, j])
+            _system_rhs(kind, Yst[i, j], Xs, p, Kst[i, j])
 
 
 @jit
 def gauss_update(Ymesh, Kst, dy, S, t):
     """Apply the Newton correction: y += dy, K_i += S_i dy_i + t_i."""
-    N, m = Kst.shape[0], Kst.shape[1]
+    N, m, n = Kst.shape[0], Kst.shape[1], Kst.shape[2]
     for i in range(N):
         for j in range(m):
-            for q in range(6):
-                acc = t[i, 6 * j + q]
-                for r in range(6):
-                    acc += S[i, 6 * j + q, r] * dy[i, r]
+            for q in range(n):
+                acc = t[i, n * j + q]
+                for r in range(n):
+                    acc += S[i, n * j + q, r] * dy[i, r]
                 Kst[i, j, q] += acc
     for i in range(N + 1):
-        for q in range(6):
+        for q in range(n):
             Ymesh[i, q] += dy[i, q]
 
 
 @jit
+def bvp_band_matrix(G, c, BL, rL, BR, rR):
+    """The band system of :func:`bvp_banded_solve` in LAPACK's ``gbsv`` storage: returns
+    (ab (2 kl + ku + 1, n), b (n,), kl, ku) with ab[kl + ku + i - j, j] = a_ij."""
+    N = G.shape[0]
+    d = G.shape[1]
+    kL = BL.shape[0]
+    n = d * (N + 1)
+    kl = kL + d - 1
+    ku = 2 * d - 1 - kL
+    off = kl + ku
+    ab = np.zeros((2 * kl + ku + 1, n))
+    b = np.empty(n)
+    for r in range(kL):
+        for q in range(d):
+            ab[off + r - q, q] = BL[r, q]
+        b[r] = rL[r]
+    for i in range(N):
+        for q in range(d):
+            row = kL + d * i + q
+            for q2 in range(d):
+                col = d * i + q2
+                ab[off + row - col, col] = -G[i, q, q2]
+            col = d * i + d + q
+            ab[off + row - col, col] += 1.0
+            b[row] = c[i, q]
+    for r in range(d - kL):
+        row = n - (d - kL) + r
+        for q in range(d):
+            col = d * N + q
+            ab[off + row - col, col] = BR[r, q]
+        b[row] = rR[r]
+    return ab, b, kl, ku
+
+
+@jit
 def bvp_banded_solve(G, c, BL, rL, BR, rR):
-    """Solve BL dy_0 = rL, dy_{i+1} - G_i dy_i = c_i (i < N), BR dy_N = rR for dy (N+1, 6).
+    """Solve BL dy_0 = rL, dy_{i+1} - G_i dy_i = c_i (i < N), BR dy_N = rR for dy (N+1, n).
 
     The unknowns dy_0..dy_N and the equations in this order form a band matrix (lower bandwidth
-    kL + 5, upper 11 - kL for kL = rows of BL); it is factored by Gaussian elimination with partial
-    pivoting inside the band (as LAPACK gbsv), which is stable for the dichotomic systems of
+    kL + n - 1, upper 2n - 1 - kL for kL = rows of BL); it is factored by Gaussian elimination with
+    partial pivoting inside the band (as LAPACK gbsv), which is stable for the dichotomic systems of
     connecting orbits, unlike condensing to a single-shooting matrix product.
     Returns (dy, smallest pivot / largest entry)."""
     N = G.shape[0]
+    d = G.shape[1]
     kL = BL.shape[0]
-    n = 6 * (N + 1)
-    kl = kL + 5
-    ku = 11 - kL
+    n = d * (N + 1)
+    kl = kL + d - 1
+    ku = 2 * d - 1 - kL
     wd = 2 * kl + ku + 1
     A = np.zeros((n, wd))  # A[i, j - i + kl] = a_ij
     b = np.zeros(n)
     for r in range(kL):
-        for q in range(6):
+        for q in range(d):
             A[r, q - r + kl] = BL[r, q]
         b[r] = rL[r]
     for i in range(N):
-        for q in range(6):
-            row = kL + 6 * i + q
-            for q2 in range(6):
-                A[row, 6 * i + q2 - row + kl] = -G[i, q, q2]
-            A[row, 6 * i + 6 + q - row + kl] += 1.0
+        for q in range(d):
+            row = kL + d * i + q
+            for q2 in range(d):
+                A[row, d * i + q2 - row + kl] = -G[i, q, q2]
+            A[row, d * i + d + q - row + kl] += 1.0
             b[row] = c[i, q]
-    for r in range(6 - kL):
-        row = n - (6 - kL) + r
-        for q in range(6):
-            A[row, 6 * N + q - row + kl] = BR[r, q]
+    for r in range(d - kL):
+        row = n - (d - kL) + r
+        for q in range(d):
+            A[row, d * N + q - row + kl] = BR[r, q]
         b[row] = rR[r]
     amax = 0.0
     for i in range(n):
@@ -217,7 +696,7 @@ def bvp_banded_solve(G, c, BL, rL, BR, rR):
                 piv = r
         pmin = min(pmin, best)
         if best == 0.0:
-            return np.zeros((N + 1, 6)), 0.0
+            return np.zeros((N + 1, d)), 0.0
         cend = min(n - 1, col + ku + kl)
         if piv != col:
             for cc in range(col, cend + 1):
@@ -239,4 +718,4 @@ def bvp_banded_solve(G, c, BL, rL, BR, rR):
         for cc in range(col + 1, cend + 1):
             acc -= A[col, cc - col + kl] * x[cc]
         x[col] = acc / A[col, kl]
-    return x.reshape((N + 1, 6)), pmin / amax
+    return x.reshape((N + 1, d)), pmin / amax

@@ -57,17 +57,19 @@ def hermite_coefficients(s, Y, Xs, p):
     W = np.empty(12)
     out = np.empty(12)
     b = np.empty(6)
+    none = n - n  # 0 and 1 tangent vectors as run-time integers: a literal 0 or 1 would compile dev_rhs again
+    one = none + 1
     for i in range(n):
         for q in range(6):
             W[q] = Y[i, q]
             D[i, 0, q] = Y[i, q]
-        dev_rhs(W, Xs, p, 0, out)
+        dev_rhs(W, Xs, p, none, out)
         for q in range(6):
             D[i, 1, q] = out[q]
         for d in range(2, nd):
             for q in range(6):
                 W[6 + q] = D[i, d - 1, q]
-            dev_rhs(W, Xs, p, 1, out)  # out[6:] = J(X) Y^(d-1)
+            dev_rhs(W, Xs, p, one, out)  # out[6:] = J(X) Y^(d-1)
             if d == 2:
                 for q in range(6):
                     D[i, d, q] = out[6 + q]

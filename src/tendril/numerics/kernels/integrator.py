@@ -7,14 +7,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dc
 
+from . import _dop853_tableau as _dc
 from ._jit import jit
 from .system import dev_rhs
 
 __all__ = ["dop853", "EVENT_FOUND", "EVENT_SPAN_END", "EVENT_MAX_STEPS", "EVENT_FAILED"]
 
-# DOP853 tableau (Hairer, Norsett & Wanner, Solving ODEs I, sec. II.5), as shipped with SciPy.
+# DOP853 tableau (Hairer, Norsett & Wanner, Solving ODEs I, sec. II.5), as shipped with SciPy (:mod:`._dop853_tableau`).
 _NS = _dc.N_STAGES  # 12 stages of the 8th-order step; 3 more for the 7th-order dense output
 _A = np.ascontiguousarray(_dc.A, dtype=np.float64)
 _B = np.ascontiguousarray(_dc.B, dtype=np.float64)

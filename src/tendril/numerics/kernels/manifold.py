@@ -12,7 +12,7 @@ from ._jit import jit
 from .integrator import EVENT_FAILED, EVENT_FOUND, dop853
 from .system import level_set2
 
-__all__ = ["fixed_point_bases", "expm2", "linear_flow", "flow_to_radius", "manifold_start", "shoot"]
+__all__ = ["fixed_point_bases", "expm2", "linear_flow", "flow_to_radius", "manifold_start", "shoot", "shoot_labels"]
 
 
 @jit
@@ -270,7 +270,10 @@ def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, s_max, crossing, n
                 X[j] = math.nan
             S_out[0] = 0.0
             return EVENT_FAILED, 0, math.nan, math.nan, 0.0, X
-    st, n, s, W, dW = dop853(W0[: 6 * (1 + nv)], Xs, p, nv, s_max, rtol, 1e-300, h0, 1.0, 0, 0.0, -1,
+    # the event F1 = 0 downward (index 0, direction -1) as run-time integers: literal ones would
+    # compile a second dop853 beside the one tendril.shooting.integrate calls
+    index = crossing - crossing
+    st, n, s, W, dW = dop853(W0[: 6 * (1 + nv)], Xs, p, nv, s_max, rtol, 1e-300, h0, 1.0, index, 0.0, index - 1,
                              crossing, 1e3, S_out, Y_out)
     for i in range(6):
         X[i] = Xs[i] + W[i]
@@ -279,3 +282,16 @@ def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, s_max, crossing, n
     # a tangential crossing (F1' = 0) has no derivative of the crossing time: NaN, a failed Newton step
     dG = W[7] - dW[1] * W[6] / dW[0] if nv > 0 and dW[0] != 0.0 else math.nan
     return st, n, W[1], dG, s, X
+
+
+@jit
+def shoot_labels(Qu, Au, LT, LinvT, labels, eps, Xs, p, Qc, rtol, h0, s_max, crossing, S_out, Y_out, out):
+    """:func:`shoot` without the tangent from every label of ``labels`` (one call for a whole scan):
+    out[k] = (status, G, F3 at the crossing); the nodes of the last shot are left in S_out, Y_out."""
+    nv = crossing - crossing  # run-time 0: the signature of shoot called from Python
+    for k in range(labels.shape[0]):
+        st, n, G, dG, s, X = shoot(Qu, Au, LT, LinvT, labels[k], eps, Xs, p, Qc, rtol, h0, s_max, crossing, nv,
+                                   S_out, Y_out)
+        out[k, 0] = st
+        out[k, 1] = G
+        out[k, 2] = X[2]

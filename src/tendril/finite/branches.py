@@ -1,0 +1,231 @@
+"""Force-extension branches of the clamped rod (issue 9, item 3): :func:`force_extension`.
+
+From the straight state (x = s e3 at z = L, an equilibrium for every tension, whose stability
+under force control changes at each critical tension, :func:`~tendril.finite.critical_tensions`)
+the branch that bifurcates at the j-th critical tension (largest first; the branch with j
+perversions) is followed by pseudo-arclength continuation (:func:`tendril.continuation.palc`
+through :func:`~tendril.finite.branch_from_straight`) in the end distance z, through folds, down to
+``z_min`` L or to the first self-contact; or, under rotation control, in the end rotation n at a
+fixed z (the Dilly experiment: the axial torque against n).  Every point carries its energy
+(eq. (20)), perversion count, end torque and its stability index under displacement and under
+force control (:mod:`tendril.finite.stability`).
+
+The result is one :class:`~tendril.continuation.Branch` holding the pieces one after the other:
+column "mode" is 0 for the straight state (a few tensions around the critical ones, at z = L) and j
+for the branch from the j-th bifurcation; its special points are the bifurcations
+("branch_point" at the first point of each piece, test_value the critical tension of the linear
+problem), the folds and secondary branch points palc located on the way ("fold", "branch_point") and the end of each piece ("end": test_value 0 where it ended at the first self-contact,
+with table["contact"] = 1 at that point; NaN where it reached z_min or the rotation bound).  A point
+where Newton's method failed keeps its Status and reason and NaN in the table; the piece ends there
+and the next one starts.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._validate import ParameterError, Status, check_int, check_real
+from .problem import ClampedRod
+
+if TYPE_CHECKING:
+    from ..continuation import Branch, PALCSettings, SpecialPoint
+    from .solution import ClampedSolution
+
+__all__ = ["force_extension", "BRANCH_COLUMNS", "point_quantities"]
+
+#: the columns of the branch table besides the parameter and palc's own (ds, residual, iterations)
+BRANCH_COLUMNS = ("z", "tension", "rotation", "torque", "energy", "perversions", "max_curvature",
+                  "index_displacement", "index_force", "mode", "contact")
+
+
+def point_quantities(sol: ClampedSolution, *, stability: bool = True, diameter: float | None = None
+                     ) -> dict[str, float]:
+    """The table entries of one equilibrium (``BRANCH_COLUMNS`` less "mode"): contact is 1.0 where
+    the centerline passes through itself (``diameter`` None) or the largest admissible diameter is
+    below ``diameter``."""
+    from .stability import stability as index_of
+
+    out = {"z": sol.z, "tension": sol.tension, "rotation": sol.rotation, "torque": sol.torque,
+           "energy": sol.energy, "perversions": float(sol.perversions), "max_curvature": sol.max_curvature}
+    if stability:
+        st = index_of(sol)
+        out["index_displacement"], out["index_force"] = float(st.index_displacement), float(st.index_force)
+    else:
+        out["index_displacement"] = out["index_force"] = math.nan
+    step = 0.2 / sol.rod.K  # a fine enough sampling to find coils passing through each other
+    if diameter is None:
+        touch = sol.self_intersection(ds=step) is not None
+    else:
+        touch = sol.max_diameter(ds=step).diameter < diameter
+    out["contact"] = 1.0 if touch else 0.0
+    return out
+
+
+def _straight_rows(problem: ClampedRod, modes: Sequence[int], points: int) -> tuple[list[dict[str, float]], NDArray]:
+    """Rows of the straight state at z = L for tensions around the critical ones."""
+    from .linear import critical_tensions
+    from .stability import stability_of_frames
+
+    cts = [c.tension for c in critical_tensions(problem, max(modes))]
+    hi, lo = cts[0], cts[-1]
+    pad = 0.25 * max(hi - lo, 0.05 * abs(hi) + 1e-3)
+    Ts = np.unique(np.concatenate([np.linspace(lo - pad, hi + pad, points), cts]))[::-1]
+    rod, L = problem.rod, problem.L
+    frames = np.repeat(np.eye(3)[None], 65, axis=0)
+    rows = []
+    for T in Ts:
+        st = stability_of_frames(frames, L, rod, tension=float(T))
+        rows.append({"z": L, "tension": float(T), "rotation": 0.0, "torque": 0.0, "energy": 0.5 * rod.K**2 * L,
+                     "perversions": 0.0, "max_curvature": 0.0, "index_displacement": 0.0,
+                     "index_force": float(st.index_force), "mode": 0.0, "contact": 0.0})
+    return rows, Ts
+
+
+def _rotation_branch(problem: ClampedRod, mode: int, z: float, rotation_max: float,
+                     settings: PALCSettings | None, max_points: int) -> tuple[Branch, Any]:
+    from ..continuation import PALCSettings, palc
+    from .equations import ClampedEquations
+    from .solve import branch_from_straight
+
+    bz, eqz = branch_from_straight(problem, mode=mode, control="z", target=z, throw=False)
+    if not bz.status[-1].ok or not math.isclose(float(bz.table["z"][-1]), z, rel_tol=1e-9, abs_tol=1e-12):
+        return bz, eqz  # the failure (or the short run) is what the caller records
+    req = ClampedEquations(problem, "rotation", z=z, s=eqz.s, first=eqz.first)
+    lo, hi = (-math.inf, rotation_max) if rotation_max > 0 else (rotation_max, math.inf)
+    st = settings or PALCSettings(ds=0.02, ds_max=0.1, tol=1e-10, max_steps=max_points, p_min=lo, p_max=hi)
+    br = palc(req.problem_for_continuation(), bz.states[-1], 0.0, settings=st,  # type: ignore[index]
+              direction=1 if rotation_max > 0 else -1, throw=False)
+    return br, req
+
+
+def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (1, 2, 3), control: str = "z",
+                    z_min: float = 0.2, z: float | None = None, rotation_max: float = 1.0,
+                    diameter: float | None = None, stability: bool = True, straight_points: int = 9,
+                    max_points: int = 400, settings: PALCSettings | None = None) -> Branch:
+    """The force-extension diagram of the clamped rod ``problem`` as one
+    :class:`~tendril.continuation.Branch` (module docstring).
+
+    Main arguments: ``perversions`` (the branches: from the j-th bifurcation for each j given),
+    ``control`` ("z": continuation in the end distance down to ``z_min`` L, a fraction in (0, 1);
+    "rotation": in the end rotation n (turns) from 0 to ``rotation_max`` at end distance ``z``).
+    Other arguments: ``diameter`` (stop at contact of a rod of this thickness instead of the first
+    self-intersection of the centerline), ``stability`` (compute the indices), ``straight_points``
+    (rows of the straight state; 0: none), ``max_points`` (per piece; palc's ``MAX_STEPS`` ends a
+    piece that reaches it, recorded as the branch's stop), ``settings`` (palc's; default ds = 0.05,
+    ds_max = max(0.5, L/50), tol = 1e-10)."""
+    from ..continuation import Branch, PALCSettings, SpecialPoint
+
+    if not isinstance(problem, ClampedRod):
+        raise ParameterError(f"problem = {problem!r} is not a ClampedRod")
+    modes = (perversions,) if isinstance(perversions, int | np.integer) else tuple(perversions)
+    if not modes:
+        raise ParameterError("perversions = () is empty; give the perversion counts of the branches, e.g. (1, 2, 3)")
+    modes = tuple(check_int("perversions", j, lo=1, hi=20) for j in modes)
+    if control not in ("z", "rotation"):
+        raise ParameterError(f"control = {control!r} is not a force-extension control; choose 'z' or 'rotation'")
+    L = problem.L
+    zmin = check_real("z_min", z_min, lo=0.0, hi=1.0, why=" (a fraction of L, 0 < z_min < 1)")
+    if control == "rotation":
+        if z is None:
+            raise ParameterError("control = 'rotation' needs z, the fixed end distance (0 < z < L)")
+        z = check_real("z", z, lo=0.0, hi=L, why=f" (0 < z < L = {L:.12g})")
+        rotation_max = check_real("rotation_max", rotation_max, lo=-1e3, hi=1e3, why=" (turns, 0 < |n| <= 1000)")
+        if rotation_max == 0.0:
+            raise ParameterError("rotation_max = 0 is out of range; valid range: 0 < |rotation_max| <= 1000")
+    elif z is not None:
+        raise ParameterError(f"z = {z!r} and control = 'z' are inconsistent: z is the fixed end distance of "
+                             "control = 'rotation'; use z_min for the end of a force-extension branch")
+    straight_points = check_int("straight_points", straight_points, lo=0, hi=10_000)
+    max_points = check_int("max_points", max_points, lo=2, hi=1_000_000)
+
+    rows: list[dict[str, float]] = []
+    status: list[Status] = []
+    reasons: list[str] = []
+    states: list[NDArray] = []
+    members: list[Any] = []
+    special: list[SpecialPoint] = []
+    stops: list[Status] = []
+    param = control
+    size = None
+    if control == "z" and straight_points:
+        srows, Ts = _straight_rows(problem, modes, straight_points)
+        from .equations import ClampedEquations
+
+        eq0 = ClampedEquations(problem, "z")
+        for r, T in zip(srows, Ts, strict=True):
+            rows.append(r)
+            status.append(Status.SUCCESS)
+            reasons.append("")
+            states.append(eq0.straight(float(T)))
+            members.append((eq0, eq0.straight(float(T)), L))
+        size = states[0].size
+
+    for j in modes:
+        if control == "z":
+            from .solve import branch_from_straight
+
+            st = settings or PALCSettings(ds=0.05, ds_max=max(0.5, 0.02 * L), tol=1e-10, max_steps=max_points,
+                                          p_min=zmin * L)
+            br, eq = branch_from_straight(problem, mode=j, control="z", target=zmin * L, settings=st, throw=False)
+        else:
+            assert z is not None
+            br, eq = _rotation_branch(problem, j, z, rotation_max, settings, max_points)
+        start = len(rows)
+        stops.append(br.stop)
+        contact_at = None
+        for i in range(len(br)):
+            ok = br.status[i].ok
+            u = np.asarray(br.states[i]) if br.states is not None else None
+            if ok and u is not None:
+                p = float(br.values[i])
+                sol = eq.unpack(u, p)
+                q = point_quantities(sol, stability=stability, diameter=diameter)
+                q["mode"] = float(j)
+                members.append((eq, u, p))
+            else:
+                q = {k: math.nan for k in BRANCH_COLUMNS}
+                q["mode"] = float(j)
+                members.append(None)
+            rows.append(q)
+            status.append(br.status[i])
+            reasons.append(br.reasons[i])
+            states.append(u if u is not None else np.full(size or 1, np.nan))
+            size = size or (u.size if u is not None else None)
+            if ok and q["contact"] == 1.0:
+                contact_at = i
+                break
+        end = len(rows) - 1
+        if control == "z":
+            from .linear import critical_tensions
+
+            Tc = critical_tensions(problem, j)[j - 1].tension
+            special.append(SpecialPoint("branch_point", start, L, states[start], Tc, True))
+        for sp in br.special_points:  # folds and secondary branch points palc located on the piece
+            if sp.kind != "end" and sp.index + start <= end:
+                special.append(SpecialPoint(sp.kind, sp.index + start, sp.parameter, sp.u, sp.test_value, sp.located))
+        last = rows[end][param]
+        special.append(SpecialPoint("end", end, last if math.isfinite(last) else math.nan, states[end],
+                                    0.0 if contact_at is not None else math.nan, True))
+
+    width = max(s.size for s in states)
+    S = np.array([np.pad(s, (0, width - s.size), constant_values=np.nan) for s in states])
+    table: dict[str, list[float]] = {k: [r[k] for r in rows] for k in BRANCH_COLUMNS}
+    table["ds"] = [0.0] * len(rows)
+
+    def member(k: int) -> ClampedSolution | None:
+        m = members[k]
+        if m is None:
+            return None
+        eqk, u, p = m
+        return eqk.unpack(u, p)
+
+    stop = next((s for s in status if not s.ok), Status.SUCCESS)
+    for piece_stop in stops:
+        if stop.ok and not piece_stop.ok:
+            stop = piece_stop
+    return Branch(param, table, status, reasons, special, member, stop=stop, states=S)

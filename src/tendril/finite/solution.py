@@ -1,0 +1,304 @@
+"""A solution of the clamped rod on [0, L] (issue 9, item 1): :class:`ClampedSolution`, a
+:class:`~tendril.model.solution.RodSolution`, so that frames, contact, meshes and export read it
+(``evaluate`` gives the 6-component (F, kappa) of (22); :meth:`ClampedSolution.state` the full
+(x, q, F, kappa)).
+
+Between mesh points the state is one Gauss step (4 stages, order 8, as the mesh) from the mesh
+point on the left, so it has the mesh's accuracy everywhere.  Quantities (paper notation):
+
+* ``tension`` = n3(L), the axial force on the rod at the clamp s = L (n = R F, eq. (17)); ``z`` = x3(L);
+  ``torque`` = m3(L), the axial moment there (m = R M, eq. (19));
+* :meth:`~ClampedSolution.end_reactions`: force and moment that each clamp exerts on the rod
+  (at s = L: n(L), m(L); at s = 0: -n(0), -m(0));
+* ``energy`` = 1/2 int (kappa1 - K)^2 + Lambda kappa2^2 + Gamma (kappa3 - tau0)^2 ds (eq. (20)), by
+  5-point Gauss-Legendre quadrature on every mesh interval;
+* topology (:mod:`tendril.finite.topology`): twist Tw, writhe Wr (Fuller's formula against the
+  straight rod along e3: the closure of both ends by straight half-lines along e3 to infinity), link
+  Lk = Tw + Wr (= the end rotation n for every state joined to the straight one without the
+  tangent passing through -e3), the perversion count and the turns of each helical segment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validate import ParameterError
+from ..model import clamped as cm
+from ..model.kirchhoff import moment
+from ..model.rod import Rod
+from ..model.solution import RodSolution, arclength
+from ..numerics import kernels as kn
+from ..numerics.bc import ClampedEnds
+from ..numerics.collocation import ClampedSystem
+from . import topology
+from .problem import ClampedRod
+
+if TYPE_CHECKING:
+    from ..geometry.thickness import SelfIntersection, Thickness
+
+__all__ = ["ClampedSolution", "ClampedDiagnostics", "make_solution", "SOLUTION_KEYS"]
+
+#: the keys of :meth:`ClampedSolution.to_dict` (scalars), in order
+SOLUTION_KEYS = ("K", "Lambda", "Gamma", "tau0", "L", "turns", "z", "T", "rotation", "torque", "perversions",
+                 "max_curvature", "energy", "Tw", "Wr", "Lk", "bc_residual", "norm_drift", "wrench_drift",
+                 "drift", "error_estimate", "intervals")
+
+_GL5 = np.polynomial.legendre.leggauss(5)
+
+
+@dataclass(frozen=True)
+class ClampedDiagnostics:
+    """How well a clamped solution is certified: ``bc_residual`` (max over the 13 end conditions),
+    ``collocation_residual`` (max over the discrete equations, the last Newton residual),
+    ``norm_drift`` (max | |q| - 1 |: the frame's orthonormality), ``wrench_drift`` (spread of n and
+    m + x x n along the mesh, conserved by (17)-(18)), ``drift`` (spread of |F|^2 and F.M, (24)-(25)),
+    ``error_estimate`` (max state difference from the solution on every other mesh point / 255,
+    the order-8 estimate; NaN when not computed), ``intervals`` of the mesh, Newton ``iterations``."""
+
+    bc_residual: float
+    collocation_residual: float
+    norm_drift: float
+    wrench_drift: float
+    drift: float
+    error_estimate: float
+    intervals: int
+    iterations: int
+
+
+@dataclass(frozen=True, eq=False)
+class ClampedSolution(RodSolution):
+    """An equilibrium of the clamped rod ``problem`` with the end frame rotated by 2 pi ``rotation``
+    about e3: mesh ``s`` of [0, L] and the 13-component state ``Y`` on it (read-only)."""
+
+    problem: ClampedRod
+    s: NDArray
+    Y: NDArray
+    rotation: float
+    diagnostics: ClampedDiagnostics
+    _stage_cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("s", "Y"):
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    # -- the RodSolution interface ---------------------------------------------------------------
+    @property
+    def rod(self) -> Rod:  # type: ignore[override]
+        return self.problem.rod
+
+    @property
+    def domain(self) -> tuple[float, float]:  # type: ignore[override]
+        return (0.0, self.problem.L)
+
+    @property
+    def turn_length(self) -> float:
+        return self.problem.turn_length
+
+    @property
+    def core_half_length(self) -> float:
+        return 0.5 * self.problem.L
+
+    def state(self, s: ArrayLike) -> NDArray:
+        """(x, q, F, kappa) at arclength ``s`` in [0, L]: shape (13,) or s.shape + (13,)."""
+        x = arclength(s)
+        L = self.problem.L
+        if np.any((x < 0.0) | (x > L)):
+            bad = x[(x < 0.0) | (x > L)].ravel()[0]
+            raise ParameterError(f"s = {bad:.12g} is out of range; valid range: [0, {L:.12g}] (the rod)")
+        flat = x.ravel()
+        i = np.clip(np.searchsorted(self.s, flat, side="right") - 1, 0, self.s.size - 2)
+        h = flat - self.s[i]
+        y0 = np.ascontiguousarray(np.vstack([self.Y[i], self.Y[-1:]]))
+        system = ClampedSystem(self.rod)
+        K0 = np.repeat(system.rhs(self.Y[i])[:, None, :], kn.GAUSS_C.size, axis=1)
+        K0 = np.ascontiguousarray(K0)
+        out = np.empty((flat.size, 13))
+        G = np.empty((flat.size, 13, 13))
+        kn.gauss_step_maps(kn.CLAMPED, y0, K0, np.ascontiguousarray(h), system.reference, system.params,
+                           kn.GAUSS_A, kn.GAUSS_B, 1e-15, 12, out, G)
+        return out.reshape(x.shape + (13,))
+
+    def evaluate(self, s: ArrayLike) -> NDArray:
+        """(F1, F2, F3, kappa1, kappa2, kappa3) at ``s`` (the RodSolution interface)."""
+        return self.state(s)[..., 7:13]
+
+    def centerline(self, s: ArrayLike) -> NDArray:
+        """x(s), shape (3,) or s.shape + (3,)."""
+        return self.state(s)[..., 0:3]
+
+    def frame(self, s: ArrayLike) -> NDArray:
+        """The directors as the columns of R(s) = (d1, d2, d3), shape (..., 3, 3)."""
+        return cm.rotation_matrix(self.state(s)[..., 3:7])
+
+    # -- end quantities --------------------------------------------------------------------------
+    @property
+    def z(self) -> float:
+        """x3(L), the end distance."""
+        return float(self.Y[-1, 2])
+
+    @property
+    def tension(self) -> float:
+        """n3(L): the axial force on the rod at s = L (positive: the rod is pulled)."""
+        return float(cm.spatial_force(self.Y[-1])[2])
+
+    @property
+    def torque(self) -> float:
+        """m3(L): the axial moment on the rod at s = L."""
+        return float(cm.spatial_moment(self.Y[-1], self.rod)[2])
+
+    def end_reactions(self) -> dict[str, NDArray]:
+        """Force and moment that the clamps exert on the rod (fixed frame): "force_0", "moment_0" at
+        s = 0 (-n(0), -m(0)) and "force_L", "moment_L" at s = L (n(L), m(L))."""
+        a, b = self.Y[0], self.Y[-1]
+        return {"force_0": -cm.spatial_force(a), "moment_0": -cm.spatial_moment(a, self.rod),
+                "force_L": cm.spatial_force(b), "moment_L": cm.spatial_moment(b, self.rod)}
+
+    # -- along the rod ---------------------------------------------------------------------------
+    def _quadrature(self) -> tuple[NDArray, NDArray, NDArray]:
+        """5-point Gauss-Legendre nodes, weights and states on every mesh interval (cached)."""
+        if "quad" not in self._stage_cache:
+            x, w = _GL5
+            a, b = self.s[:-1, None], self.s[1:, None]
+            nodes = (0.5 * (a + b) + 0.5 * (b - a) * x[None, :]).ravel()
+            weights = (0.5 * (b - a) * w[None, :]).ravel()
+            self._stage_cache["quad"] = (nodes, weights, self.state(nodes))
+        return self._stage_cache["quad"]
+
+    @cached_property
+    def energy(self) -> float:
+        """Elastic energy 1/2 int (kappa1 - K)^2 + Lambda kappa2^2 + Gamma (kappa3 - tau0)^2 ds (eq. (20))."""
+        _, w, X = self._quadrature()
+        r = self.rod
+        k = X[:, 10:13]
+        dens = (k[:, 0] - r.K) ** 2 + r.Lambda * k[:, 1] ** 2 + r.Gamma * (k[:, 2] - r.tau0) ** 2
+        return float(0.5 * np.sum(w * dens))
+
+    @cached_property
+    def max_curvature(self) -> float:
+        """max over [0, L] of sqrt(kappa1^2 + kappa2^2), refined by a parabola through the best sample."""
+        s = np.linspace(0.0, self.problem.L, 8 * (self.s.size - 1) + 1)
+        c = np.hypot(*self.state(s)[:, 10:12].T)
+        i = int(np.argmax(c))
+        if 0 < i < s.size - 1:
+            h = s[1] - s[0]
+            c0, c1, c2 = c[i - 1], c[i], c[i + 1]
+            den = c0 - 2 * c1 + c2
+            if den < 0:
+                t = 0.5 * (c0 - c2) / den
+                t = float(np.clip(t, -1.0, 1.0))
+                st = self.state(s[i] + t * h)
+                return float(max(c1, math.hypot(st[10], st[11])))
+        return float(c[i])
+
+    @cached_property
+    def perversions(self) -> int:
+        """The number of perversions: sign changes of the local handedness along the rod
+        (:func:`tendril.finite.topology.handedness_segments`)."""
+        return len(self.segments) - 1
+
+    @cached_property
+    def segments(self) -> tuple[topology.Segment, ...]:
+        """The helical segments between perversions (and the clamps), with their handedness and turns."""
+        s = np.linspace(0.0, self.problem.L, 16 * (self.s.size - 1) + 1)
+        return topology.handedness_segments(s, self.state(s), self.rod, self.turn_length)
+
+    @property
+    def helix_turns(self) -> tuple[float, ...]:
+        """Signed turns of each helical segment (positive: right-handed)."""
+        return tuple(seg.turns for seg in self.segments)
+
+    @cached_property
+    def twist(self) -> float:
+        """Tw = (1/2 pi) int kappa3 ds."""
+        _, w, X = self._quadrature()
+        return float(np.sum(w * X[:, 12]) / (2 * math.pi))
+
+    @cached_property
+    def writhe(self) -> float:
+        """Wr by Fuller's formula against the straight rod along e3 (module docstring)."""
+        nodes, w, X = self._quadrature()
+        return topology.fuller_writhe(w, X)
+
+    @property
+    def link(self) -> float:
+        """Lk = Tw + Wr (Calugareanu-White-Fuller, closure along e3)."""
+        return self.twist + self.writhe
+
+    def self_intersection(self, *, ds: float = 0.05) -> SelfIntersection | None:
+        """Where the centerline passes through itself (:func:`tendril.geometry.first_self_intersection`)."""
+        from ..geometry.thickness import first_self_intersection
+
+        return first_self_intersection(self, (0.0, self.problem.L), ds=ds)
+
+    def max_diameter(self, *, ds: float = 0.05) -> Thickness:
+        """The largest admissible rod diameter D (:func:`tendril.geometry.max_diameter`: curvature and
+        inter-coil contact, as for the infinite rod)."""
+        from ..geometry.thickness import max_diameter
+
+        return max_diameter(self, (0.0, self.problem.L), ds=ds)
+
+    # -- output ----------------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """The scalars of :data:`SOLUTION_KEYS` and "helix_turns", JSON-safe (NaN as null with its
+        reason under "null_reasons")."""
+        d, r, p = self.diagnostics, self.rod, self.problem
+        vals: dict[str, Any] = {
+            "K": r.K, "Lambda": r.Lambda, "Gamma": r.Gamma, "tau0": r.tau0, "L": p.L, "turns": p.turns,
+            "z": self.z, "T": self.tension, "rotation": self.rotation, "torque": self.torque,
+            "perversions": self.perversions, "max_curvature": self.max_curvature, "energy": self.energy,
+            "Tw": self.twist, "Wr": self.writhe, "Lk": self.link, "bc_residual": d.bc_residual,
+            "norm_drift": d.norm_drift, "wrench_drift": d.wrench_drift, "drift": d.drift,
+            "error_estimate": d.error_estimate, "intervals": d.intervals,
+        }
+        out: dict[str, Any] = {}
+        reasons = {}
+        for k in SOLUTION_KEYS:
+            v = vals[k]
+            if isinstance(v, float) and not math.isfinite(v):
+                out[k] = None
+                reasons[k] = "not computed (no second mesh)" if k == "error_estimate" else "not finite"
+            else:
+                out[k] = v
+        out["helix_turns"] = list(self.helix_turns)
+        if reasons:
+            out["null_reasons"] = reasons
+        return out
+
+    def summary(self) -> list[tuple[str, Any]]:
+        """(label, value) rows for printing, labels from :data:`tendril.orbits.vocabulary.LABELS`."""
+        from ..orbits.vocabulary import LABELS
+
+        return [(LABELS.get(k, k), v) for k, v in self.to_dict().items() if k != "null_reasons"]
+
+    def __repr__(self) -> str:
+        return (f"ClampedSolution(L={self.problem.L:.6g}, z={self.z:.10g}, T={self.tension:.10g}, "
+                f"rotation={self.rotation:g}, intervals={self.s.size - 1})")
+
+
+def make_solution(problem: ClampedRod, s: NDArray, Y: NDArray, *, rotation: float = 0.0,
+                  error_estimate: float = math.nan, collocation_residual: float = math.nan,
+                  iterations: int = 0) -> ClampedSolution:
+    """A :class:`ClampedSolution` from mesh values, with its diagnostics computed."""
+    Y = np.asarray(Y, dtype=float)
+    rod = problem.rod
+    bc = ClampedEnds("z", z=float(Y[-1, 2]), rotation=rotation)
+    rl = bc.left(Y[0])[0]
+    rr = bc.right(Y[-1])[0]
+    bc_res = float(max(np.max(np.abs(rl)), np.max(np.abs(rr[[0, 1, 3, 4, 5]]))))
+    norm_drift = float(np.max(np.abs(np.linalg.norm(Y[:, 3:7], axis=1) - 1.0)))
+    W = cm.wrench_drift(Y, rod)
+    wrench = float(np.max(np.ptp(W, axis=0)))
+    FM = np.stack([np.sum(Y[:, 7:10] ** 2, axis=1),
+                   np.sum(Y[:, 7:10] * moment(Y[:, 7:13], rod), axis=1)], axis=1)
+    drift = float(np.max(np.ptp(FM, axis=0)))
+    diag = ClampedDiagnostics(bc_res, float(collocation_residual), norm_drift, wrench, drift, float(error_estimate),
+                              int(s.size - 1), int(iterations))
+    return ClampedSolution(problem, s, Y, float(rotation), diag)

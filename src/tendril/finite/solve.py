@@ -1,0 +1,297 @@
+"""Solving the clamped rod (issue 9, item 1): :func:`solve_clamped` and the branches that bifurcate
+from the straight state, :func:`branch_from_straight`.
+
+Without a guess, :func:`solve_clamped` follows the branch that leaves the straight state at the
+critical tension of the mode with the requested number of perversions
+(:func:`~tendril.finite.critical_tensions`; the j-th critical tension, counted from the largest,
+gives the branch with j perversions: its mode's twist kappa3 changes sign j times; measured on
+rods of 1-10 turns.  Along a branch the count can change, when a perversion leaves through a
+clamp (seen on the second branch of a 5-turn rod near z = 0.92 L): the result is checked) by
+pseudo-arclength continuation (:func:`tendril.continuation.palc`, started on the bifurcating
+direction) to the requested end distance, tension or end rotation, then corrects the end point by
+Newton's method on the full collocation system and estimates the discretisation error from the
+solution on every other mesh point (refining the mesh until the estimate is below tol / 4, with
+the local error equidistributed over the new mesh: :func:`equidistributed_mesh`).  With
+a guess it does the last step only, from the guess.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._validate import ConvergenceError, ParameterError, Status, check_int, check_real
+from ..model import clamped as cm
+from ..numerics.bc import ClampedEnds
+from ..numerics.collocation import SAFETY, ClampedSystem, cubic_hermite, solve_collocation
+from .equations import ClampedEquations, default_mesh
+from .linear import TRANSVERSE, critical_tensions
+from .problem import ClampedRod
+from .solution import ClampedSolution, make_solution
+
+if TYPE_CHECKING:
+    from ..continuation import Branch, PALCSettings
+
+__all__ = ["solve_clamped", "branch_from_straight", "newton_clamped", "controls", "equidistributed_mesh"]
+
+
+def controls(problem: ClampedRod, z: float | None, tension: float | None, rotation: float | None
+             ) -> tuple[str, float, float, float | None]:
+    """Check the controls: (control, target value, rotation, z) for ``z`` alone (displacement
+    control), ``tension`` (force control, with an optional end ``rotation``) or ``rotation`` with
+    ``z`` (rotation control at fixed z).  Raises :class:`ParameterError` naming what is wrong."""
+    L = problem.L
+    if z is not None:
+        z = check_real("z", z, lo=0.0, hi=L, hi_closed=True, why=f" (0 < z <= L = {L:.12g})")
+    if tension is not None:
+        tension = check_real("tension", tension, lo=-1e6 * max(1.0, problem.rod.K**2 / problem.rod.Gamma),
+                             hi=1e6 * max(1.0, problem.rod.K**2 / problem.rod.Gamma),
+                             why=" (|T| <= 1e6 max(1, K^2/Gamma))")
+    if rotation is not None:
+        rotation = check_real("rotation", rotation, lo=-1e3, hi=1e3, hi_closed=True, lo_closed=True,
+                              why=" (end rotation in turns, |n| <= 1000)")
+    if tension is not None and z is not None:
+        raise ParameterError(f"z = {z:.12g} and tension = {tension:.12g} together are inconsistent: give one "
+                             "control (z for displacement control, tension for force control, rotation with z)")
+    if tension is not None:
+        return "tension", tension, 0.0 if rotation is None else rotation, None
+    if z is not None and rotation is not None:
+        if z == L and rotation != 0.0:
+            raise ParameterError(f"rotation = {rotation:.12g} at z = L is inconsistent: the rod is straight there, "
+                                 "and a twisted straight curved rod is no equilibrium; give z < L")
+        return "rotation", rotation, rotation, z
+    if z is not None:
+        return "z", z, 0.0, None
+    if rotation is not None:
+        raise ParameterError(f"rotation = {rotation:.12g} alone is not a control: give the end distance z with it "
+                             "(rotation control at fixed z < L; at z = L only the straight, untwisted rod is an "
+                             "equilibrium of a curved rod) or the tension")
+    raise ParameterError("give one of z, tension or rotation with z (none was given)")
+
+
+def _mode_on(problem: ClampedRod, mode: int, s: NDArray) -> tuple[float, NDArray]:
+    """(critical tension, the mode as 13 components on the points s, max |kappa| = 1)."""
+    ct = critical_tensions(problem, mode)[mode - 1]
+    Z = np.array([np.interp(s, ct.s, ct.mode[:, j]) for j in range(TRANSVERSE.size)]).T
+    out = np.zeros((s.size, 13))
+    out[:, TRANSVERSE] = Z
+    return ct.tension, out
+
+
+def branch_from_straight(problem: ClampedRod, mode: int = 1, control: str = "z", *, target: float | None = None,
+                         rotation: float = 0.0, z: float | None = None, settings: PALCSettings | None = None,
+                         amplitude: float = 1e-3, direction: int = 1, equations: ClampedEquations | None = None,
+                         throw: bool = True) -> tuple[Branch, ClampedEquations]:
+    """The branch that bifurcates from the straight state at the ``mode``-th critical tension
+    (largest first), followed by :func:`tendril.continuation.palc` in ``control`` ("z" or "tension")
+    from the bifurcation (at amplitude ``amplitude`` of the mode, on the side ``direction``) down to
+    ``target`` (z) or up/down to ``target`` (tension).  Returns (branch, equations): the branch's
+    states are u of ``equations`` (``equations.unpack(u, p)`` gives a ClampedSolution; branch members
+    are built that way).  ``settings`` default: ds = 0.05, ds_max = max(0.5, L/50), tol = 1e-10, max_steps 500
+    (under force control also p_max just above the critical tension)."""
+    from ..continuation import PALCSettings, palc
+
+    mode = check_int("mode", mode, lo=1, hi=20)
+    if control not in ("z", "tension"):
+        raise ParameterError(f"control = {control!r} is not a branch control; choose 'z' or 'tension'")
+    eq = equations if equations is not None else ClampedEquations(problem, control, rotation=rotation, z=z)
+    T_c, phi = _mode_on(problem, mode, eq.s[eq.first])
+    u_bp = eq.straight(T_c)
+    p0 = problem.L if control == "z" else T_c
+    dphi = phi.ravel()
+    amp = check_real("amplitude", amplitude, lo=0.0, hi=1.0, hi_closed=True)
+    if settings is None:
+        p_min, p_max = -math.inf, math.inf
+        if control == "tension":  # the branch bifurcates downwards in T; stop if it comes back above T_c
+            p_max = T_c + 1e-3 * (1.0 + abs(T_c))
+        if target is not None:
+            if control == "z" or target < T_c:
+                p_min = float(target)
+            else:
+                p_max = float(target)
+        settings = PALCSettings(ds=0.05, ds_max=max(0.5, 0.02 * problem.L), tol=1e-10, max_steps=500,
+                                p_min=p_min, p_max=p_max)
+    tangent = np.append(dphi, 0.0)
+    branch = palc(eq.problem_for_continuation(), u_bp + direction * amp * dphi, p0, settings=settings,
+                  tangent=tangent, direction=1 if direction >= 0 else -1, throw=throw)
+    return branch, eq
+
+
+def newton_clamped(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callable[[NDArray], NDArray], *,
+                   tol: float, throw: bool = True) -> tuple[NDArray, NDArray, int, float, Status, str]:
+    """Newton's method on the full Gauss collocation system (mesh and stages,
+    :func:`tendril.numerics.collocation.solve_collocation`) of the clamped rod: (s, Y, iterations,
+    residual, status, message)."""
+    sol = solve_collocation(ClampedSystem(problem.rod), bc, s, guess, tol=tol, throw=throw)
+    return sol.s, sol.Y, sol.iterations, sol.residual, sol.status, sol.message
+
+
+def _hermite(problem: ClampedRod, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
+    """Cubic Hermite interpolant of mesh values (slopes from the ODE), as a Newton guess."""
+    return cubic_hermite(ClampedSystem(problem.rod), s, Y)
+
+
+def _guess_function(problem: ClampedRod, guess: Any) -> Callable[[NDArray], NDArray]:
+    if isinstance(guess, ClampedSolution):
+        if guess.problem == problem:  # the mesh values, interpolated (cheaper than the dense output)
+            return _hermite(problem, guess.s, np.asarray(guess.Y))
+        # another length: map the guess onto [0, L] by the fraction of arclength
+        f = guess.problem.L / problem.L
+        return lambda x: guess.state(np.clip(np.asarray(x) * f, 0.0, guess.problem.L))
+    if callable(guess):
+        def g(x: NDArray) -> NDArray:
+            v = np.asarray(guess(x), dtype=float)
+            if v.shape != (np.size(x), 13) or not np.all(np.isfinite(v)):
+                raise ParameterError(f"guess(s) must return finite states of shape (len(s), 13), got {v.shape}")
+            return v
+        return g
+    raise ParameterError(f"guess = {guess!r} is neither a ClampedSolution nor a function s -> X(s) (len(s), 13)")
+
+
+def solve_clamped(problem: ClampedRod, *, z: float | None = None, tension: float | None = None,
+                  rotation: float | None = None, perversions: int = 1, guess: Any = None, tol: float = 1e-10,
+                  intervals: int | None = None, max_refine: int = 3, estimate: bool = True) -> ClampedSolution:
+    """An equilibrium of the clamped rod ``problem`` (module docstring).
+
+    Main arguments: one control, ``z`` (end distance, 0 < z <= L; at z = L the straight rod, whose
+    tension is indeterminate under displacement control: the branch's limit, the critical tension,
+    is returned), ``tension`` (axial force at the end) or ``rotation`` (end rotation n in turns,
+    with ``z``: rotation control at that z; with ``tension``: force control with the end rotated);
+    ``perversions`` (the branch, when there is no guess; the result is checked to have that many);
+    ``guess`` (a ClampedSolution, or a function s -> X(s) of shape (len(s), 13)).
+    Other arguments: ``tol`` (Newton and error-estimate tolerance), ``intervals`` (the first mesh,
+    even), ``max_refine`` (mesh refinements for the error estimate), ``estimate`` (False: Newton on
+    the first mesh only, no second mesh, ``error_estimate`` NaN; about half the time, for stepping
+    along a branch whose mesh was certified once).
+
+    Raises :class:`ParameterError` for bad input and :class:`ConvergenceError` (with its
+    :class:`~tendril.Status`) when Newton's method or the error estimate fails.
+    """
+    if not isinstance(problem, ClampedRod):
+        raise ParameterError(f"problem = {problem!r} is not a ClampedRod; make one with ClampedRod(rod, turns=N)")
+    control, value, rot, z_fixed = controls(problem, z, tension, rotation)
+    tol = check_real("tol", tol, lo=0.0, hi=1e-2, hi_closed=True)
+    perversions = check_int("perversions", perversions, lo=1, hi=20)
+    max_refine = check_int("max_refine", max_refine, lo=0, hi=10)
+    if not isinstance(estimate, bool):
+        raise ParameterError(f"estimate = {estimate!r} must be True or False")
+    if intervals is not None:
+        intervals = check_int("intervals", intervals, lo=4, hi=10**6)
+        if intervals % 2:
+            raise ParameterError(f"intervals = {intervals} must be even (the error estimate uses every other point)")
+    if intervals is None and isinstance(guess, ClampedSolution) and guess.problem == problem:
+        s = guess.s  # the guess's mesh, refined already
+    else:
+        s, _ = default_mesh(problem, intervals=intervals)
+    if control == "z" and value == problem.L:
+        # the straight rod: under displacement control its tension is indeterminate (any T); this
+        # is the limit z -> L of the branch, at the critical tension where it bifurcates
+        T_c = critical_tensions(problem, perversions)[perversions - 1].tension
+        return make_solution(problem, s, cm.straight_state(s, T_c), rotation=0.0, error_estimate=0.0,
+                             collocation_residual=0.0)
+    if guess is None:
+        f = _from_straight(problem, control, value, rot, z_fixed, perversions)
+    else:
+        f = _guess_function(problem, guess)
+    bc = ClampedEnds(control, z=value if control == "z" else (z_fixed or 0.0),
+                     tension=value if control == "tension" else 0.0, rotation=rot)
+    if estimate:
+        sol = _solve_refined(problem, bc, s, f, rot, tol, max_refine)
+    else:
+        s1, Y1, it, res, _, _ = newton_clamped(problem, bc, s, f, tol=tol)
+        sol = make_solution(problem, s1, Y1, rotation=rot, collocation_residual=res, iterations=it)
+    if guess is None and sol.perversions != perversions:
+        raise ConvergenceError(
+            f"the branch of {perversions} perversion(s) from the straight rod does not reach {control} = "
+            f"{value:.10g} with that count: the continuation ended on a state with {sol.perversions} (along a "
+            "branch a perversion can leave through a clamp); give another value or a guess", Status.OUT_OF_RANGE)
+    return sol
+
+
+def _from_straight(problem: ClampedRod, control: str, value: float, rot: float, z_fixed: float | None,
+                   perversions: int) -> Callable[[NDArray], NDArray]:
+    """Mesh-value guess from continuation along the branch of ``perversions`` perversions."""
+    from ..continuation import palc
+
+    branch_control = "tension" if control == "tension" else "z"
+    target = value if control != "rotation" else z_fixed
+    if control == "tension":
+        T_c = critical_tensions(problem, perversions)[perversions - 1].tension
+        if value >= T_c:
+            raise ConvergenceError(
+                f"the branch of {perversions} perversion(s) from the straight rod does not reach tension = "
+                f"{value:.10g}: it bifurcates at the critical tension {T_c:.10g} towards lower tension; give a "
+                "tension below it, z, or a guess", Status.OUT_OF_RANGE)
+    branch, eq = branch_from_straight(problem, perversions, branch_control, target=target)
+    _check_reached(branch, branch_control, target)
+    assert branch.states is not None
+    u = branch.states[-1]
+    if control == "rotation" and value != 0.0:
+        from ..continuation import PALCSettings
+
+        req = ClampedEquations(problem, "rotation", z=target, s=eq.s, first=eq.first)
+        lim = (-math.inf, value) if value > 0 else (value, math.inf)
+        rb = palc(req.problem_for_continuation(), u, 0.0, settings=PALCSettings(
+            ds=0.02, ds_max=0.1, tol=1e-10, max_steps=4000, p_min=lim[0], p_max=lim[1]))
+        _check_reached(rb, "rotation", value)
+        assert rb.states is not None
+        u = rb.states[-1]
+        eq = req
+    Y = eq.mesh_values(u)
+    return _hermite(problem, eq.s, Y)
+
+
+def _check_reached(branch: Branch, name: str, target: float | None) -> None:
+    if target is None:
+        return
+    got = float(branch.table[name][-1])
+    if not math.isclose(got, target, rel_tol=1e-9, abs_tol=1e-9):
+        raise ConvergenceError(f"the continuation stopped at {name} = {got:.10g} before reaching {target:.10g} "
+                               f"({branch.stop.message})", branch.stop)
+
+
+def equidistributed_mesh(s: NDArray, local_error: NDArray, intervals: int) -> NDArray:
+    """A mesh of [s[0], s[-1]] with ``intervals`` (even) intervals on which the local error of the
+    order-8 scheme is equidistributed: with ``local_error`` e_k ~ C_k h_k^9 on the intervals of ``s``,
+    the new step is h ~ C^(-1/9), i.e. the point density rho_k ~ e_k^(1/9) / h_k (limited to a
+    factor 2 between neighbouring intervals and to at least a tenth of its largest value)."""
+    h = np.diff(s)
+    rho = np.maximum(local_error, 1e-300) ** (1.0 / 9.0) / h
+    rho = np.maximum(rho, 0.1 * float(np.max(rho)))
+    for _ in range(2):  # at most a factor 2 between neighbours, both ways
+        for k in range(1, rho.size):
+            rho[k] = max(rho[k], 0.5 * rho[k - 1])
+        for k in range(rho.size - 2, -1, -1):
+            rho[k] = max(rho[k], 0.5 * rho[k + 1])
+    cum = np.concatenate([[0.0], np.cumsum(rho * h)])
+    return np.interp(np.linspace(0.0, cum[-1], intervals + 1), cum, s)
+
+
+def _solve_refined(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callable[[NDArray], NDArray],
+                   rotation: float, tol: float, max_refine: int) -> ClampedSolution:
+    """Newton on the mesh s and on every other point of it; while the error estimate misses
+    SAFETY tol, a new mesh with more intervals and the local error equidistributed
+    (:func:`equidistributed_mesh`)."""
+    goal = SAFETY * tol
+    est = math.inf
+    N = s.size - 1
+    for _ in range(max_refine + 1):
+        s1, Y1, it1, res1, _, _ = newton_clamped(problem, bc, s, guess, tol=tol)
+        s2, Y2, it2, _, _, _ = newton_clamped(problem, bc, s[::2], _hermite(problem, s1, Y1), tol=tol)
+        diff = np.max(np.abs(Y2 - Y1[::2]), axis=1) / 255.0
+        est = float(np.max(diff))
+        if est <= goal:
+            return make_solution(problem, s1, Y1, rotation=rotation, error_estimate=est, collocation_residual=res1,
+                                 iterations=it1 + it2)
+        N = 2 * math.ceil(N * max(1.25, 1.1 * (est / goal) ** 0.125) / 2)
+        # the local error of each interval of the coarse mesh: the growth of the difference over it
+        local = np.abs(np.diff(diff)) + 1e-3 * est
+        s = equidistributed_mesh(s2, local, N)
+        guess = _hermite(problem, s1, Y1)
+    raise ConvergenceError(f"clamped rod: error estimate {est:.3g} above {goal:.3g} = {SAFETY:g} tol after "
+                           f"{max_refine} mesh refinements ({N} intervals); loosen tol or raise max_refine",
+                           Status.TOLERANCE_NOT_MET)

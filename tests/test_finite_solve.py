@@ -1,0 +1,224 @@
+"""Solving the clamped rod: certified solutions, two meshes, virtual work (dE/dz = T, dE/dn = 2 pi m3),
+the link of Calugareanu-White-Fuller (Lk = n), perversion counts per branch, an independent
+``solve_bvp`` solution in directors (tests/_finite_bvp.py), ribbons and twisted rods, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+import _finite_bvp as ref
+from tendril import ConvergenceError, ParameterError, Rod
+from tendril.finite import ClampedEquations, ClampedRod, ClampedSolution, solve_clamped
+from tendril.model import clamped as cm
+
+ROD = Rod()
+P2 = ClampedRod(ROD, turns=2)
+
+
+@pytest.fixture(scope="module")
+def one():
+    """The one-perversion state of a 2-turn rod at z = 0.6 L (continuation from the straight rod)."""
+    return solve_clamped(P2, z=0.6 * P2.L)
+
+
+def test_solution_certifies_itself(one):
+    d = one.diagnostics
+    assert isinstance(one, ClampedSolution)
+    assert d.bc_residual <= 1e-10 and d.norm_drift <= 1e-10 and d.wrench_drift <= 1e-10 and d.drift <= 1e-10
+    assert d.error_estimate <= 0.25e-10
+    assert one.z == pytest.approx(0.6 * P2.L, abs=1e-12)
+    assert one.perversions == 1
+    assert one.domain == (0.0, P2.L)
+    # the state at the ends is the clamp's
+    X0, XL = one.state(0.0), one.state(P2.L)
+    assert np.max(np.abs(X0[:7] - [0, 0, 0, 1, 0, 0, 0])) <= 1e-10
+    assert np.max(np.abs(XL[[0, 1, 4, 5, 6]])) <= 1e-10
+    # between mesh points: the state satisfies the ODE (finite difference of the dense output)
+    s = 0.37 * P2.L
+    h = 1e-4
+    dX = (one.state(s + h) - one.state(s - h)) / (2 * h)
+    assert np.max(np.abs(dX - cm.rhs(one.state(s), ROD))) < 1e-7
+
+
+def test_two_meshes_agree(one):
+    fine = solve_clamped(P2, z=one.z, guess=one, intervals=2 * (int(1.5 * (one.s.size - 1)) // 2))
+    assert fine.tension == pytest.approx(one.tension, abs=1e-8)
+    k_mid = np.hypot(*one.state(P2.L / 2)[10:12])
+    assert np.hypot(*fine.state(P2.L / 2)[10:12]) == pytest.approx(k_mid, abs=1e-8)
+    assert fine.max_curvature == pytest.approx(one.max_curvature, abs=1e-8)
+
+
+def _derivative(energy, h):
+    """dE/dp by central differences with one Richardson step (error O(h^4))."""
+    d = [(energy(+k * h) - energy(-k * h)) / (2 * k * h) for k in (1.0, 0.5)]
+    return (4 * d[1] - d[0]) / 3
+
+
+def test_virtual_work_dE_dz_is_the_tension(one):
+    """The clamp at s = L does the work n3 dz: dE/dz = T."""
+    dE = _derivative(lambda d: solve_clamped(P2, z=one.z + d, guess=one).energy, 2e-3)
+    assert dE == pytest.approx(one.tension, abs=1e-8)
+
+
+def test_without_the_error_estimate_the_same_solution(one):
+    a = solve_clamped(P2, z=one.z - 0.05, guess=one)
+    b = solve_clamped(P2, z=one.z - 0.05, guess=one, estimate=False)
+    assert math.isnan(b.diagnostics.error_estimate) and b.to_dict()["error_estimate"] is None
+    assert "error_estimate" in b.to_dict()["null_reasons"]
+    assert b.tension == pytest.approx(a.tension, abs=1e-12)
+
+
+def test_force_control_returns_the_displacement(one):
+    back = solve_clamped(P2, tension=one.tension, guess=one)
+    assert back.z == pytest.approx(one.z, abs=1e-8)
+
+
+def test_link_is_the_end_rotation_and_torque_is_dE_dn(one):
+    """Lk = Tw + Wr = n (Calugareanu-White-Fuller, closure along e3) and dE/dn = 2 pi m3(L)."""
+    assert abs(one.link) < 1e-9
+    eq = ClampedEquations(P2, "rotation", z=one.z)
+    from tendril.continuation import PALCSettings, palc
+
+    br = palc(eq.problem_for_continuation(), eq.pack(one.state), 0.0,
+              settings=PALCSettings(ds=0.02, ds_max=0.05, p_max=0.25, tol=1e-11))
+    rotated = solve_clamped(P2, z=one.z, rotation=0.25, guess=eq.unpack(br.states[-1], 0.25))
+    assert rotated.rotation == 0.25
+    assert rotated.link == pytest.approx(0.25, abs=1e-9)
+    dE = _derivative(lambda d: solve_clamped(P2, z=one.z, rotation=0.25 + d, guess=rotated).energy, 2e-3)
+    assert dE == pytest.approx(2 * math.pi * rotated.torque, abs=1e-8)
+
+
+def test_end_reactions_balance(one):
+    r = one.end_reactions()
+    assert np.allclose(r["force_0"] + r["force_L"], 0.0, atol=1e-10)
+    # moments about the origin: m_L + x(L) x n_L + m_0 = 0
+    xL = one.centerline(P2.L)
+    assert np.allclose(r["moment_0"] + r["moment_L"] + np.cross(xL, r["force_L"]), 0.0, atol=1e-10)
+    assert r["force_L"][2] == pytest.approx(one.tension)
+
+
+@pytest.mark.parametrize("count", [2, 3])
+def test_higher_branches_have_their_perversions(count):
+    sol = solve_clamped(P2, z=0.7 * P2.L, perversions=count)
+    assert sol.perversions == count
+    assert sol.diagnostics.bc_residual <= 1e-10
+
+
+def _ref_guess(sol):
+    """(s, y, n) of tests/_finite_bvp.py from a ClampedSolution (lab-frame directors and moment)."""
+    s = np.linspace(0.0, sol.problem.L, 400)
+    X = sol.state(s)
+    D = cm.rotation_matrix(X[:, 3:7])
+    m = cm.spatial_moment(X, sol.rod)
+    y = np.concatenate([X[:, 0:3].T, D[:, :, 0].T, D[:, :, 1].T, D[:, :, 2].T, m.T])
+    return s, y, cm.spatial_force(X[-1])
+
+
+@pytest.mark.slow
+def test_against_an_independent_solve_bvp_in_directors(one):
+    """The issue asks 1e-7; both solve to 1e-10 and agree to 1e-9 (measured: 3e-12)."""
+    r = ref.solve(ROD.K, ROD.Lambda, ROD.Gamma, P2.L, z=one.z, guess=_ref_guess(one), tol=1e-10)
+    assert r.tension == pytest.approx(one.tension, abs=1e-9)
+    assert r.max_curvature == pytest.approx(one.max_curvature, abs=1e-9)
+    assert np.allclose(r.mid_curvature, one.state(P2.L / 2)[10:13], atol=1e-9)
+    assert r.energy == pytest.approx(one.energy, abs=1e-9)
+
+
+@pytest.mark.parametrize("rod", [Rod(Lambda=3.0, Gamma=0.6), Rod(Lambda=0.2, Gamma=0.1),
+                                 Rod(Lambda=1.0, Gamma=0.75, tau0=0.4)])
+def test_ribbons_and_intrinsic_twist(rod):
+    P = ClampedRod(rod, turns=2)
+    sol = solve_clamped(P, z=0.8 * P.L)
+    d = sol.diagnostics
+    assert d.bc_residual <= 1e-10 and d.norm_drift <= 1e-10 and d.drift <= 1e-10 and d.wrench_drift <= 1e-10
+    assert sol.z == pytest.approx(0.8 * P.L, abs=1e-12)
+    assert sol.link == pytest.approx(0.0, abs=1e-9)
+    assert sol.perversions >= 1
+
+
+def test_clamped_rod_validation():
+    assert ClampedRod(ROD, turns=3).length == pytest.approx(6 * math.pi)
+    assert ClampedRod(ROD, length=2 * math.pi).turns == pytest.approx(1.0)
+    for kw, name in [({}, "exactly one"), ({"length": 1.0, "turns": 1.0}, "exactly one"),
+                     ({"length": -1.0}, "length"), ({"turns": 0.0}, "turns"), ({"turns": math.nan}, "turns")]:
+        with pytest.raises(ParameterError, match=name):
+            ClampedRod(ROD, **kw)
+    with pytest.raises(ParameterError, match="rod"):
+        ClampedRod("rod", turns=1)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"z": 0.0}, "z"), ({"z": -1.0}, "z"), ({"z": 1.01 * P2.L}, "z"), ({"z": math.nan}, "z"),
+    ({"tension": math.inf}, "tension"), ({"tension": 1e12}, "tension"),
+    ({"z": 5.0, "tension": 1.0}, "inconsistent"), ({}, "one of"),
+    ({"z": 5.0, "perversions": 0}, "perversions"), ({"z": 5.0, "tol": -1.0}, "tol"),
+    ({"z": 5.0, "rotation": math.nan}, "rotation"), ({"z": 5.0, "guess": 3}, "guess"),
+    ({"z": 5.0, "intervals": 7}, "intervals"), ({"rotation": 0.2}, "rotation"), ({"z": 5.0, "estimate": 1}, "estimate"),
+    ({"z": P2.L, "rotation": 0.2}, "inconsistent"),
+])
+def test_bad_input_names_the_parameter(kw, name):
+    with pytest.raises(ParameterError, match=name):
+        solve_clamped(P2, **kw)
+
+
+def test_straight_limit_and_unreachable_tension():
+    """z = L: the straight rod at the critical tension (the branch's limit, closed form
+    K^2/Gamma - (2 pi/L)^2); a tension above it is not on the branch: ConvergenceError."""
+    P = ClampedRod(ROD, turns=1)
+    s = solve_clamped(P, z=P.L)
+    assert s.tension == pytest.approx(ROD.K**2 / ROD.Gamma - (2 * math.pi / P.L) ** 2, abs=1e-12)
+    assert s.perversions == 0 and s.max_curvature == 0.0
+    with pytest.raises(ConvergenceError, match="does not reach"):
+        solve_clamped(P, tension=2.0)
+
+
+def test_failure_is_a_convergence_error_with_a_status(one):
+    with pytest.raises(ConvergenceError) as e:
+        solve_clamped(P2, z=0.05 * P2.L, guess=one, max_refine=0)
+    assert not e.value.status.ok
+
+
+def test_symmetric_state_has_opposite_helices_and_a_thickness(one):
+    """The one-perversion state is symmetric (the centerline's mirror image, s -> L - s): its two
+    helices have opposite handedness and the same number of turns."""
+    (a, b) = one.segments
+    assert a.handedness == -b.handedness
+    assert a.turns == pytest.approx(-b.turns, abs=1e-6)
+    assert np.sign(a.turns) == a.handedness
+    assert a.end == pytest.approx(P2.L / 2, abs=P2.L / 100)
+    th = one.max_diameter()
+    assert 0 < th.diameter <= 2 / one.max_curvature + 1e-9
+    assert one.self_intersection() is None
+    labels = dict(one.summary())
+    assert labels["perversions"] == 1 and "end distance z" in labels
+
+
+def test_perversion_count_ignores_noise_and_short_blips():
+    """handedness_segments on a synthetic twist: two long runs of opposite sign, noise below a tenth
+    of the typical size and a blip of the wrong sign shorter than a quarter turn: one perversion."""
+    from tendril.finite.topology import handedness_segments
+
+    s = np.linspace(0.0, 40.0, 4001)
+    X = cm.straight_state(s, 1.0)
+    k3 = np.where(s < 20.0, -0.5, 0.5) + 0.02 * np.sin(37.0 * s)
+    k3[(s > 8.0) & (s < 9.0)] = 0.5  # a blip of length 1 < 2 pi / 4
+    X[:, 10] = 0.3
+    X[:, 12] = k3
+    segs = handedness_segments(s, X, ROD, 2 * math.pi)
+    assert [g.handedness for g in segs] == [-1, 1]
+    assert segs[0].end == pytest.approx(20.0, abs=0.05)
+
+
+def test_adaptive_mesh_equidistributes_and_meets_the_tolerance():
+    """From a coarse uniform mesh the refinement builds a non-uniform mesh that meets tol; a uniform
+    mesh three times finer agrees to 1e-9 in the end force and the mid-point curvature."""
+    P = ClampedRod(ROD, turns=4)
+    sol = solve_clamped(P, z=0.4 * P.L, intervals=40)
+    h = np.diff(sol.s)
+    assert sol.diagnostics.error_estimate <= 0.25e-10
+    assert h.max() / h.min() > 1.2
+    fine = solve_clamped(P, z=0.4 * P.L, intervals=2 * (3 * h.size // 2), guess=sol)
+    assert fine.tension == pytest.approx(sol.tension, abs=1e-9)
+    mid = np.hypot(*sol.state(P.L / 2)[10:12])
+    assert np.hypot(*fine.state(P.L / 2)[10:12]) == pytest.approx(mid, abs=1e-9)
