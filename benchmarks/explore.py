@@ -3,16 +3,18 @@
 Starts ``tendril explore --port 0 --no-browser``, opens the page at the defaults (the paper's rod,
 mu = -0.1) in headless Chromium (Playwright, Debian's chromium, WebGL by SwiftShader), warms up, then
 moves the mu slider 50 times, one key step at a time, alternately right and left (so the view stays at
-the defaults), waiting each time until the new picture is drawn.  The latency of a move is measured in
+the defaults), waiting each time until the new picture is drawn and then ``--pause`` seconds (default
+0.3: each move starts on an idle page; with 0 the next move competes with the software renderer's work
+on the last frame, which is what a fast drag does).  The latency of a move is measured in
 the page: from the slider's input event to the frame after all views were redrawn
-(``window.__tendril.latencies``), split into the request (server and transfer), decoding, the 3-D view
-and the 2-D views.
+(``window.__tendril.latencies``), split into the request (of which the server's computation), decoding,
+the 3-D view and the 2-D views.
 
 Baseline, in this process: the server's own work for the same 50 views (``Explorer.view``: the warm
 started perversion, the 3-D rod, its mesh, contact, the plane, the profiles, the spring law), so the
 ratio says what the browser, the transfer and the drawing add.
 
-Usage: ``.venv/bin/python benchmarks/explore.py [--moves 50] [--screenshot docs/gallery/explore.png]``
+Usage: ``.venv/bin/python benchmarks/explore.py [--moves 50] [--pause 0.3] [--screenshot docs/gallery/explore.png]``
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ def baseline(mus: list[str]) -> list[float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--moves", type=int, default=50)
+    ap.add_argument("--pause", type=float, default=0.3, help="seconds between a new picture and the next move")
     ap.add_argument("--screenshot", help="save a screenshot of the page at the defaults there")
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
@@ -77,6 +80,7 @@ def main() -> None:
                     page.evaluate("window.__tendril.latencies = []; window.__tendril.phases = []")
                 slider.press("ArrowRight" if i % 2 == 0 else "ArrowLeft")
                 page.wait_for_function(done, timeout=30_000)
+                time.sleep(args.pause)
                 if i >= 10:
                     mus.append(page.locator("#v-mu").input_value())
             lat = page.evaluate("window.__tendril.latencies")
@@ -93,10 +97,10 @@ def main() -> None:
     p50, p90, pmax = quantiles(lat)
     b50, b90, _ = quantiles(base)
     print(f"explorer, {len(lat)} slider moves at the defaults (K = 1, Lambda = 1, Gamma = 0.75, mu = -0.1 +- one step), "
-          f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+          f"{args.pause:g} s apart, load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"  browser latency (input -> new picture): p50 {p50:.0f} ms, p90 {p90:.0f} ms, max {pmax:.0f} ms "
           f"(target p50 <= 100 ms)")
-    for k in ("fetch", "decode", "rod3d", "plots2d", "frame"):
+    for k in ("fetch", "server", "decode", "rod3d", "plots2d", "frame"):
         print(f"    {k:>8}: median {statistics.median(ph[k] for ph in phases):6.1f} ms")
     print(f"  baseline, Explorer.view in this process: p50 {b50:.1f} ms, p90 {b90:.1f} ms")
     print(f"  ratio browser / baseline (medians): {p50 / b50:.1f}x")

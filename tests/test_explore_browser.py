@@ -206,7 +206,6 @@ def test_downloads_presets_units_and_python(page, tmp_path):
 
 
 
-@pytest.mark.slow
 def test_finite_rod_mode(page):
     """The clamped finite rod (issue 9): N turns and the end distance replace the load."""
     page.page.locator("input[name=units][value=scaled]").check()

@@ -327,7 +327,6 @@ def test_cli_another_host_warns():
     assert proc.returncode == 0
 
 
-@pytest.mark.slow
 def test_finite_clamped_rod(client):
     """The finite-rod mode (issue 9): N natural turns clamped at the end distance z L; the copied
     Python (tendril.finite.solve_clamped, run here) gives the same rod."""

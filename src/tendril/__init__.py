@@ -11,7 +11,7 @@ Layout (the paper's chapters plus what we add; ``docs/architecture.md`` has the 
 ``geometry/``      frames and centerlines, thickness and contact along a rod, meshes, export
 ``orbits/``        section 7, results: perversion, family, connections, periodic chains
 ``figures/``       the paper's figures by section; ``plotting`` (Axes in, Axes out)
-``finite/``        clamped finite rods (planned); ``explore/``: the browser explorer (planned);
+``finite/``        finite rods clamped at both ends; ``explore/``: the browser explorer (``tendril explore``);
                    ``sweep/``: parameter sweeps on Dask, stored as xarray datasets in Zarr
 ``cli.py``         the command line, with one module per command in ``_cli/``
 =================  ==========================================================================

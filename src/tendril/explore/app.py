@@ -29,7 +29,7 @@ from .worker import TimeLimitExceeded, Worker, WorkerFailed
 __all__ = ["make_app", "STATIC", "DEFAULT_TIME_LIMIT", "plotly_js"]
 
 STATIC = Path(__file__).parent / "static"
-#: Seconds one request may compute (a finite rod solved from the straight state takes ~2-10 s).
+#: Seconds one request may compute (a finite rod solved from the straight state takes ~1 s, more under load).
 DEFAULT_TIME_LIMIT = 30.0
 #: Pages whose latest request number is remembered (for coalescing).
 MAX_CLIENTS = 1000

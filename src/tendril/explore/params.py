@@ -5,7 +5,7 @@ with every size bounded, and the presets.
 A view is one rod and one load (section 3.2):
 
 * scaled units (section 2.3): ``Lambda`` and ``Gamma`` (or ``nu``, the Poisson ratio of a circular
-  section: Lambda = 1, Gamma = 1/(1 + nu), ERRATA 3), one of ``T`` (tension, 0 < T < K^2/Gamma),
+  section: Lambda = 1, Gamma = 1/(1 + nu), docs/errata.md #3), one of ``T`` (tension, 0 < T < K^2/Gamma),
   ``mu`` (= sqrt(T) - K/sqrt(Gamma), (88)) or ``ext`` (the fractional extension delta of the
   perversion spring (63), 0 < delta < 1), and the rod diameter ``D`` (in 1/K);
 * a finite rod clamped at both ends (issue 9, :mod:`tendril.finite`): the rod as above, ``N``
@@ -45,9 +45,9 @@ SI_RANGE = (1e-30, 1e30)
 D_RANGE = (0.0, 10.0)
 #: Range of ``turns``.
 TURNS_RANGE = (0.5, 10.0)
-#: Range of the natural turns N of a clamped rod (a solve from the straight state takes ~2 s at N = 2,
-#: ~10 s at N = 3 and grows quickly beyond).
-N_RANGE = (0.5, 4.0)
+#: Range of the natural turns N of a clamped rod (a solve from the straight state takes ~1 s up to
+#: N = 4, ~7 s at N = 6 and ~15 s at N = 8; warm-started, a few ms).
+N_RANGE = (1.0, 4.0)
 #: Every key a view's query string may hold.
 KEYS = ("units", "Lambda", "Gamma", "nu", "T", "mu", "ext", "D", "E", "wire", "R", "F", "turns", "N", "z")
 _LOADS = ("T", "mu", "ext")

@@ -86,6 +86,10 @@ def force_extension_axes(branch: Branch, ax: Any = None, *, loop: Quasistatic | 
             ax.annotate("", xy=(lx[i], ly[i]), xytext=(lx[i - 1], ly[i - 1]),
                         arrowprops={"arrowstyle": "->", "color": "k", "lw": 0.8,
                                     "ls": ":" if loop.jump[i] else "-"})
+    if not rotation and first:  # keep the diagram readable: up to a little above the straight rows
+        top = float(np.nanmax(y[first]))
+        lo = float(np.nanmin(y[np.isfinite(y)]))
+        ax.set_ylim(min(0.0, lo), 1.25 * top)
     ax.set_xlabel("rotation n (turns)" if rotation else "end distance z/L")
     ax.set_ylabel("axial torque M3" if rotation else "tension T")
     from matplotlib.lines import Line2D

@@ -88,13 +88,17 @@ def _straight_rows(problem: ClampedRod, modes: Sequence[int], points: int) -> tu
 
 def _rotation_branch(problem: ClampedRod, mode: int, z: float, rotation_max: float,
                      settings: PALCSettings | None, max_points: int) -> tuple[Branch, Any]:
-    from ..continuation import PALCSettings, palc
+    from ..continuation import Branch, PALCSettings, palc
     from .equations import ClampedEquations
     from .solve import branch_from_straight
 
     bz, eqz = branch_from_straight(problem, mode=mode, control="z", target=z, throw=False)
     if not bz.status[-1].ok or not math.isclose(float(bz.table["z"][-1]), z, rel_tol=1e-9, abs_tol=1e-12):
-        return bz, eqz  # the failure (or the short run) is what the caller records
+        # the start of the rotation branch was not reached: one failed point, with the reason
+        failed = bz.status[-1] if not bz.status[-1].ok else bz.stop if not bz.stop.ok else Status.NOT_COMPUTED
+        why = (f"the branch in z from the straight rod stopped at z = {float(bz.table['z'][-1]):.10g} before the "
+               f"fixed z = {z:.10g} ({bz.reasons[-1] or bz.stop.message})")
+        return Branch("rotation", {"rotation": [math.nan], "ds": [0.0]}, [failed], [why]), eqz
     req = ClampedEquations(problem, "rotation", z=z, s=eqz.s, first=eqz.first)
     lo, hi = (-math.inf, rotation_max) if rotation_max > 0 else (rotation_max, math.inf)
     st = settings or PALCSettings(ds=0.02, ds_max=0.1, tol=1e-10, max_steps=max_points, p_min=lo, p_max=hi)

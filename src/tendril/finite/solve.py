@@ -135,6 +135,18 @@ def _hermite(problem: ClampedRod, s: NDArray, Y: NDArray) -> Callable[[NDArray],
     return cubic_hermite(ClampedSystem(problem.rod), s, Y)
 
 
+def _coarse_guess(problem: ClampedRod, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
+    """Newton guess for the solve on every other point of ``s``: the quintic interpolating spline of
+    the mesh values Y (accurate to the order-8 discretisation error), so that the coarse stages
+    start within O(h^6) and not the O(h^4) of :func:`_hermite` (one Newton iteration fewer: 3 -> 2
+    on a 10-turn rod); the cubic Hermite on meshes of fewer than 8 points."""
+    if s.size < 8:
+        return _hermite(problem, s, Y)
+    from scipy.interpolate import make_interp_spline
+
+    return make_interp_spline(s, Y, k=5)
+
+
 def _guess_function(problem: ClampedRod, guess: Any) -> Callable[[NDArray], NDArray]:
     if isinstance(guess, ClampedSolution):
         if guess.problem == problem:  # the mesh values, interpolated (cheaper than the dense output)
@@ -281,7 +293,7 @@ def _solve_refined(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Call
     N = s.size - 1
     for _ in range(max_refine + 1):
         s1, Y1, it1, res1, _, _ = newton_clamped(problem, bc, s, guess, tol=tol)
-        s2, Y2, it2, _, _, _ = newton_clamped(problem, bc, s[::2], _hermite(problem, s1, Y1), tol=tol)
+        s2, Y2, it2, _, _, _ = newton_clamped(problem, bc, s[::2], _coarse_guess(problem, s1, Y1), tol=tol)
         diff = np.max(np.abs(Y2 - Y1[::2]), axis=1) / 255.0
         est = float(np.max(diff))
         if est <= goal:

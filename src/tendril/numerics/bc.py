@@ -6,7 +6,7 @@ returning its residual and Jacobian, which keeps the collocation matrix banded (
 solve of :func:`tendril.numerics.kernels.bvp_banded_solve`).  Y is the deviation X - X* from the
 system's reference state X*.
 
-* :class:`HeteroclinicHalfOrbit` -- the half perversion on [-L, 0] (section 7, ERRATA 31).
+* :class:`HeteroclinicHalfOrbit` -- the half perversion on [-L, 0] (section 7, docs/errata.md #31).
 * :class:`ChainQuarter` -- a quarter period of a periodic chain of perversions on [0, q]: the
   centre of a perversion on Fix(R1) at s = 0, the middle of a helical segment on Fix(R2) at s = q.
 
@@ -47,7 +47,7 @@ class HeteroclinicHalfOrbit:
     * at s = -L: no component along the stable subspace of X+ (W_s^T Y = 0, 2 conditions) and the
       level set of the first integrals I1 = I1(X+), I2 = I2(X+) (eqs. (23)-(24), 2 conditions),
       which fix the centre components exactly where a linear projection would leave O(|Y|^2);
-    * at s = 0: Fix(R1) = {F1 = F2 = 0} (ERRATA 31); kappa3(0) = 0 and F3(0) = +-T then follow
+    * at s = 0: Fix(R1) = {F1 = F2 = 0} (docs/errata.md #31); kappa3(0) = 0 and F3(0) = +-T then follow
       from I3 = 0 (eq. (55)) and I2 = T^2.
     """
 

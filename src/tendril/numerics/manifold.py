@@ -1,5 +1,5 @@
 """The invariant subspaces of a helix X+ and the chart of its unstable manifold (section 7,
-ERRATA 9): Schur bases well conditioned through T*, the level set of the first integrals
+docs/errata.md #9): Schur bases well conditioned through T*, the level set of the first integrals
 (23)-(25), labels of the orbits on W^u(X+) independent of the start distance, and why shooting
 cannot resolve the connection towards K^2/Gamma (:func:`amplification`)."""
 
@@ -34,7 +34,7 @@ START_DISTANCE = 1e-9
 @immutable
 @dataclass(frozen=True)
 class Subspaces:
-    """Invariant subspaces of J = g'(X*) at a fixed point X* (double zero eigenvalue, ERRATA 9).
+    """Invariant subspaces of J = g'(X*) at a fixed point X* (double zero eigenvalue, docs/errata.md #9).
 
     ``Qu`` (6, 2): orthonormal basis of the unstable subspace E^u, with ``Au = Qu^T J Qu`` so that
     J Qu = Qu Au; ``Ws`` (6, 2): orthonormal basis of the left stable subspace (W_s^T Y = 0 says
@@ -127,9 +127,9 @@ class Chart:
     solution of Au^T M + M Au = 2 I (Lyapunov; positive definite because Au is anti-stable), the
     norm |L^T xi| grows monotonically along that flow, so every orbit crosses the circle
     |L^T xi| = 1 once: its angle there is the ``label`` (period 2 pi).  Unlike the angle theta of the
-    paper's (146) this does not depend on epsilon (NUMERICS.md: theta shifts by ln(10) nu/sigma per
+    paper's (146) this does not depend on epsilon (docs/numerics.md: theta shifts by ln(10) nu/sigma per
     decade), and it is smooth through T*, where the unstable pair turns from complex to real
-    (ERRATA 9) and any eigenvector basis degenerates.
+    (docs/errata.md #9) and any eigenvector basis degenerates.
     """
 
     Qu: NDArray
@@ -192,7 +192,7 @@ def amplification(helix: Helix) -> float:
     Along W^u the fast unstable component of an error grows by this factor more than the orbit
     itself between the start (distance epsilon) and the core (distance delta = |X+ - X-|), so the
     label, and with it F2 at the crossing, is resolved only to about 3e-14 times it: the reason
-    shooting fails towards K^2/Gamma (NUMERICS.md), where collocation has no such limit."""
+    shooting fails towards K^2/Gamma (docs/numerics.md), where collocation has no such limit."""
     if helix.spectrum != "real":
         return 1.0
     delta = float(np.linalg.norm(helix.state - helix.state_minus))

@@ -1,4 +1,4 @@
-"""Reversible shooting for connections leaving the helix X+ (section 7, ERRATA 9, 31, 32).
+"""Reversible shooting for connections leaving the helix X+ (section 7, docs/errata.md #9, 31, 32).
 
 The pieces are separate so that other connections (homoclinic orbits, orbits with several
 crossings, periodic chains) can reuse them.  The subspaces at X+ and the chart of its unstable
@@ -9,11 +9,11 @@ manifold (:func:`fixed_point_subspaces`, :class:`Chart`, :func:`amplification`) 
   vectors) until the n-th crossing of a coordinate level.
 * :func:`shoot` / :func:`solve_label` / :func:`find_brackets` / :func:`shoot_from_scratch` --
   the shooting residual F2 at the first downward crossing of F1 = 0 (Fix(R1) = {F1 = F2 = 0}
-  on the level set, ERRATA 31), its Newton solution, and the search for brackets without a guess.
+  on the level set, docs/errata.md #31), its Newton solution, and the search for brackets without a guess.
 
 Why the deviation: X+ is O(1) while the start is 1e-9 away from it; integrating Y keeps full
 relative precision along the tail (error control relative to |Y|), so the result does not depend
-on epsilon (NUMERICS.md: with the state itself epsilon = 1e-8 already loses digits).
+on epsilon (docs/numerics.md: with the state itself epsilon = 1e-8 already loses digits).
 """
 
 from __future__ import annotations
@@ -152,7 +152,7 @@ _BUFFERS = _NodeBuffers()
 def shoot(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: float, crossing: int = 1,
           s_max: float | None = None, derivative: bool = True, max_nodes: int = 50_000) -> Shot:
     """Integrate from the start point of ``label`` (:meth:`Chart.start`) to the ``crossing``-th
-    downward crossing of F1 = 0 and return F2 there (the reversibility condition, ERRATA 31) with
+    downward crossing of F1 = 0 and return F2 there (the reversibility condition, docs/errata.md #31) with
     its derivative: with F1(s*) = 0 fixing s*(label), dG/dlabel = Z2 - F2' Z1 / F1'.
 
     ``s_max`` defaults to 100 times the tail length ln(1/START_DISTANCE)/Re(lambda); the node storage
@@ -231,7 +231,7 @@ def solve_label(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: f
                 bracket: tuple[float, float, float, float] | None = None, crossing: int = 1,
                 max_iter: int = 30, max_step: float = 0.5, steer: bool = False) -> tuple[Shot, int]:
     """Newton's method on the label for F2 = 0 at a crossing with F3 > 0 (the physical perversion;
-    the crossing with F3 = -T is another connection, ERRATA 31).
+    the crossing with F3 = -T is another connection, docs/errata.md #31).
 
     Converged when |F2| <= 1e-2 tol (the orbit then differs from the connection by about as much,
     since dX/dlabel and dF2/dlabel are of the same size), or when |F2| <= 0.1 tol and the iteration
@@ -380,7 +380,7 @@ def find_brackets(rod: Rod, sub: Subspaces, chart: Chart, tension: float, *, cen
                   crossing: int = 1) -> list[tuple[float, float, float, float]]:
     """Brackets (a, G(a), b, G(b)) of sign changes of F2 at crossings with F3 near +T, scanning
     ``n`` labels over [center - half_width, center + half_width] and refining around jumps of the
-    crossing map: the perversion typically sits beside a jump (NUMERICS.md: root finders hit such
+    crossing map: the perversion typically sits beside a jump (docs/numerics.md: root finders hit such
     jumps often), in a window that a coarse scan misses.  Most promising (narrowest) first."""
     return list(_scan_brackets(rod, sub, chart, tension, center=center, half_width=half_width, n=n, depth=depth,
                                rtol=rtol, crossing=crossing, lazy=False))

@@ -1,8 +1,8 @@
 """The perversion: the heteroclinic orbit X+ -> X- of (26)-(31) joining the two asymptotic helices
-of opposite handedness (sections 3.2 and 7; ERRATA 9, 31, 32).
+of opposite handedness (sections 3.2 and 7; docs/errata.md #9, 31, 32).
 
 :func:`solve_perversion` computes the half orbit from X+ to the symmetry point s = 0, where
-F = (0, 0, +T) (ERRATA 31: the crossing with F3 = -T is a different connection and is rejected);
+F = (0, 0, +T) (docs/errata.md #31: the crossing with F3 = -T is a different connection and is rejected);
 the other half follows from the reversibility R1 (32): X(s) = R1 X(-s).
 
 Methods (``method=``):
@@ -10,7 +10,7 @@ Methods (``method=``):
 * ``"shooting"``: reversible shooting from the 2-D unstable manifold of X+ to Fix(R1)
   (:mod:`tendril.shooting`): fast, but above T* the unstable rates are real and the label of the
   orbit is resolved only to about 3e-14 (delta/epsilon)^(rho2/rho1 - 1), which exceeds the
-  tolerance as T -> K^2/Gamma (NUMERICS.md).  It then raises :class:`ConvergenceError` at once.
+  tolerance as T -> K^2/Gamma (docs/numerics.md).  It then raises :class:`ConvergenceError` at once.
 * ``"collocation"``: Gauss collocation of the half-orbit boundary value problem with projection
   and level-set conditions (:mod:`tendril.collocation`); no conditioning limit, but it needs an
   initial orbit, taken from shooting where shooting works and otherwise by continuation from there.
@@ -18,7 +18,7 @@ Methods (``method=``):
   and a little above it), collocation elsewhere; if the first choice fails the other is tried, so
   ``auto`` fails only where both do.
 
-Units.  The problem is scale-invariant (ERRATA 2: {lambda^2 F(lambda s), lambda kappa(lambda s)} solves it
+Units.  The problem is scale-invariant (docs/errata.md #2: {lambda^2 F(lambda s), lambda kappa(lambda s)} solves it
 for the intrinsic curvature lambda K), so every orbit is computed for the rod with K = 1 at the tension
 T/K^2 and mapped back (s -> s/K, F -> K^2 F, kappa -> K kappa): success, cost and accuracy do not
 depend on K.  ``tol``, the diagnostics and the state distance of the width are in these scale-free
@@ -172,7 +172,7 @@ class Perversion(RodOrbit):
 
     def _rescaled(self, rod: Rod, helix: Helix, time_s: float | None = None) -> Perversion:
         """This orbit for ``rod`` with the same Lambda, Gamma and K = k K_unit, ``helix`` its asymptotic
-        helix at the tension k^2 T (ERRATA 2): the stored unit orbit is shared, outputs are mapped."""
+        helix at the tension k^2 T (docs/errata.md #2): the stored unit orbit is shared, outputs are mapped."""
         out = object.__new__(Perversion)
         out.__dict__.update({k: v for k, v in self.__dict__.items() if k in _SHARED})
         out.rod, out.helix, out._k = rod, helix, rod.K / self._urod.K
@@ -193,7 +193,7 @@ class Perversion(RodOrbit):
 
     @property
     def symmetry_point(self) -> NDArray:
-        """X(0) = (0, 0, T, kappa1(0), kappa2(0), 0), on Fix(R1) (ERRATA 31)."""
+        """X(0) = (0, 0, T, kappa1(0), kappa2(0), 0), on Fix(R1) (docs/errata.md #31)."""
         return self.helix.state + self._to_user(self._Y[-1])
 
     @property
@@ -246,7 +246,7 @@ class Perversion(RodOrbit):
     @property
     def width(self) -> float:
         """Arclength over which |X(s) - X+-| > WIDTH_FRACTION |X+ - X-| (X+ for s < 0, X- for
-        s > 0): the "1 % state-distance measure" of NUMERICS.md, with the state distance in the
+        s > 0): the "1 % state-distance measure" of docs/numerics.md, with the state distance in the
         scale-free units (F/K^2, kappa/K) so that width K does not depend on K (for K = 1 the scaled
         state itself); twice the outermost such s (the crossing bracketed on the nodes and interval
         midpoints, then located on the interpolant)."""
@@ -464,7 +464,7 @@ def continue_perversion(rod: Rod, helix: Helix, previous: Sequence[tuple[float, 
 
 @functools.lru_cache(maxsize=32)
 def _unit_rod(rod: Rod) -> Rod:
-    """``rod`` in units where K = 1 (lengths times K, ERRATA 2)."""
+    """``rod`` in units where K = 1 (lengths times K, docs/errata.md #2)."""
     return Rod(K=1.0, Lambda=rod.Lambda, Gamma=rod.Gamma, tau0=rod.tau0 / rod.K)
 
 
@@ -750,7 +750,7 @@ def _anchor_kappa(rod: Rod, kappa: float) -> float:
     T = 0: 1.5 kappa(T*), at most K/2), else its middle."""
     ranges = _ranges(rod)
     i = next((j for j, r in enumerate(ranges) if r.curvature[0] <= kappa <= r.curvature[1]), len(ranges) - 1)
-    if ranges[i].spectrum != "complex":  # a real range: its neighbours are complex (ERRATA 9)
+    if ranges[i].spectrum != "complex":  # a real range: its neighbours are complex (docs/errata.md #9)
         near = [j for j in (i - 1, i + 1) if 0 <= j < len(ranges) and ranges[j].spectrum == "complex"]
         i = min(near, key=lambda j: abs(math.log(kappa / math.sqrt(ranges[j].curvature[0] * ranges[j].curvature[1]))))
     lo, hi = ranges[i].curvature

@@ -15,7 +15,7 @@ const SPECS = {
   ext: { label: "extension delta", range: () => [0.001, 0.999] },
   D: { label: "rod diameter D (1/K)", range: () => [0, 3] },
   turns: { label: "helix turns shown", range: () => [0.5, 10] },
-  N: { label: "natural turns N", range: () => [0.5, 4] },
+  N: { label: "natural turns N", range: () => [1, 4] },
   z: { label: "end distance z/L", range: () => [0.05, 0.999] },
   E: { label: "Young's modulus E (Pa)", range: () => [1e4, 1e12], log: true },
   wire: { label: "wire diameter (m)", range: () => [1e-5, 1e-1], log: true },
@@ -131,17 +131,17 @@ async function pump() {
       await render(body, job);
       showError(null);
     } else if (r.status !== 409) {
-      showError(body.message || r.statusText, job);
+      showError(body.message || r.statusText);
     }
   } catch (e) {
-    showError("the explorer's server does not answer (" + e + "); is `tendril explore` still running?", job);
+    showError("the explorer's server does not answer (" + e + "); is `tendril explore` still running?");
   } finally {
     inflight = false;
     T_.done = job.seq;
     if (pending) pump();
   }
 }
-function showError(message, job) {
+function showError(message) {
   const el = document.getElementById("error");
   document.querySelectorAll(".ctl.invalid").forEach(c => c.classList.remove("invalid"));
   if (message === null) { el.hidden = true; el.textContent = ""; return; }
@@ -150,7 +150,7 @@ function showError(message, job) {
   el.textContent = message + (last ? "\n(the picture shows the last view that worked)" : "");
   const m = /^(\w+) = /.exec(message);  // the validators name the parameter first
   const names = { T: "T", tension: "T", Lambda: "Lambda", Gamma: "Gamma", mu: "mu", nu: "nu", D: "D", ext: "ext",
-                  E: "E", wire: "wire", R: "R", F: "F", turns: "turns", poisson: "nu" };
+                  E: "E", wire: "wire", R: "R", F: "F", turns: "turns", poisson: "nu", N: "N", z: "z" };
   if (m && names[m[1]]) document.getElementById("ctl-" + names[m[1]])?.classList.add("invalid");
 }
 
@@ -223,8 +223,9 @@ async function render(v, job) {
   await new Promise(r => requestAnimationFrame(() => r()));
   const dt = performance.now() - job.t0;
   T_.latencies.push(dt);
-  // where the time went: request and answer, decoding, the 3-D view, the 2-D views, the rest and the frame
-  T_.phases.push({ fetch: t1 - job.t0, decode: t2 - t1, rod3d: t3 - t2, plots2d: t4 - t3, frame: performance.now() - t4 });
+  // where the time went: request and answer (of which the server's computation), decoding, the 3-D view, the 2-D views, the rest and the frame
+  T_.phases.push({ fetch: t1 - job.t0, server: n.compute_ms, decode: t2 - t1, rod3d: t3 - t2, plots2d: t4 - t3,
+                   frame: performance.now() - t4 });
   T_.rendered = job.seq;
   document.getElementById("status").textContent =
     `server ${n.compute_ms.toFixed(1)} ms (solve ${n.solve_ms.toFixed(1)} ms${n.warm_start ? ", warm start" : ""}), picture ${dt.toFixed(0)} ms after the change`;

@@ -492,7 +492,10 @@ def gauss_shoot(kind, Ynodes, first, hs, Kst, Xs, p, Ga, Gb, tol, max_iter, Ymes
     Yend_out[k] - Ynodes[k + 1] is the shooting defect) and the segment derivatives
     Gseg_out (M, n, n), the products of the step derivatives G_i.  A stage iteration stops when
     its error (the last correction, or correction^2 / previous one once it converges
-    quadratically) is below ``tol``.  Returns the largest such error (inf: singular)."""
+    quadratically) is below ``tol``.  For the clamped rod the iterations compute the correction
+    only (:func:`_stage_correction_clamped`) and the sensitivities are computed once, at the
+    converged stages (G_i exact to the stage tolerance); for the 6-D system they come from the
+    last iteration.  Returns the largest stage error (inf: singular)."""
     M = first.shape[0] - 1
     m = Ga.shape[0]
     n = Ynodes.shape[1]

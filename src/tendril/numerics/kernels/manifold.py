@@ -1,4 +1,4 @@
-"""The unstable subspace and manifold of a helix X+ (section 7, ERRATA 9, 31): oriented bases,
+"""The unstable subspace and manifold of a helix X+ (section 7, docs/errata.md #9, 31): oriented bases,
 the closed-form 2 x 2 linear flow, the Lyapunov chart and the start point of an orbit, and one
 reversible shot, compiled (see :mod:`._jit`)."""
 
