@@ -21,7 +21,10 @@ Phi(L) overflows; it is computed as a product of step propagators expm(A h) with
 factorisation after each step (continuous orthonormalisation, the Riccati/compound-matrix idea):
 Phi(L) C = U_N R_N ... R_1 with orthonormal U_N and triangular R_k of positive diagonal, so that
 det(B_R U_N) has the sign and the roots of D.  As L -> oo the critical tensions accumulate at the
-threshold of the infinite straight rod, K^2 / Gamma for Lambda = 1, tau0 = 0 (eq. (84)).
+threshold of the infinite straight rod, K^2 / Gamma for tau0 = 0 and any Lambda (eq. (84)); then
+T_j = K^2/Gamma - Lambda omega_j^2 with omega_j L = 2 pi j (symmetric modes) or tan(omega L/2) =
+omega L/2 (antisymmetric ones), so K^2/Gamma - T_1 = Lambda K^2/N^2 for N natural turns (checked in
+tests/test_finite_audit.py by a closed form derived there).
 """
 
 from __future__ import annotations
