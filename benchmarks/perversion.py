@@ -248,6 +248,17 @@ def family_memory(n: int) -> float:
 # --------------------------------------------------------------------------------------------
 
 
+def family_columns(members: list, repeat: int) -> tuple[float, float]:
+    """CPU seconds of the two derived columns of a family table (``width_smooth`` and the
+    self-intersection flag, :func:`tendril.geometry.thickness.core_self_intersects`) recomputed for
+    ``members``, medians of ``repeat``."""
+    from tendril.geometry.thickness import core_self_intersects
+
+    ws = type(members[0]).width_smooth.func
+    return (median_time(lambda: [ws(pv) for pv in members], repeat),
+            median_time(lambda: [core_self_intersects(pv) for pv in members], repeat))
+
+
 def row(task: str, value: str, baseline: float | None, ours: float, floor: float | None) -> None:
     b = f"{baseline / ours:>8.0f}x" if baseline is not None else f"{'n/a':>9}"
     f = f"{ours / floor:>8.2f}x" if floor is not None else f"{'n/a':>9}"
@@ -295,6 +306,7 @@ def main() -> None:
     _ = [m.width for m in dense.members]
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
+    cols = family_columns(dense.members, R)
     del dense
     su = start_up(args.skip_slow)
 
@@ -307,6 +319,8 @@ def main() -> None:
     row("one orbit from scratch, mu = -0.1", f"{one * 1e3:.3f}ms", b_one, one, floor_one)
     note = "" if args.baseline_every == 1 else f" (baseline: {solved + failed} members x{args.baseline_every})"
     row("200-member family 0.02K..0.98K", f"{fam:.3f}s", b_fam_scaled, fam, floor_fam)
+    print(f"  of which the derived columns: width_smooth {cols[0] * 1e3:.1f} ms, self-intersection flag "
+          f"{cols[1] * 1e3:.1f} ms (per 200 members)")
     w = su["warm"]
     row("first solve, fresh process, disk cache (+import)", f"{w[1]:.2f}s", None, w[1], None)
     print(f"  import tendril {w[0]:.2f} s; import + first solve {w[0] + w[1]:.2f} s")

@@ -271,3 +271,15 @@ def test_random_rods_both_methods_agree_and_certify(Gamma, Lambda, frac):
         assert pv.diagnostics.first_integral_drift <= 1e-10 and pv.diagnostics.end_distance <= 1e-8
         X0 = pv.symmetry_point
         assert abs(X0[0]) < 1e-9 and abs(X0[1]) < 1e-9 and abs(X0[5]) < 1e-9 and X0[2] > 0
+
+
+def test_axial_advance_is_the_integral_of_F3():
+    """The self-intersection flag integrates the axial advance z(s) = int F3/T exactly from the
+    member's interpolants (tail in closed form); independent trapezoids on a fine grid, past the
+    core into the linear tail, must agree to their O(ds^2) error."""
+    pv = solve_perversion(Rod(), kappa=0.08)
+    S = pv.core_half_length + 2 * pv.turn_length
+    s = np.linspace(0.0, S, 20001)
+    F3 = pv.evaluate(s)[:, 2] / pv.helix.tension
+    z = np.concatenate([[0.0], np.cumsum(0.5 * (F3[1:] + F3[:-1]) * np.diff(s))])
+    np.testing.assert_allclose(pv._axial_advance(s), z, rtol=0, atol=1e-6)

@@ -156,10 +156,15 @@ def core_self_intersects(orbit: RodSolution, *, ds: float = 0.05) -> bool:
     in s) returns to 0 for some s > 0.  z is integrated (trapezoids on a grid ``ds``) over the core
     (``core_half_length``, half the width) plus two helix turns (on the helices z only grows).  A
     crossing at an unsymmetric pair is not seen; :func:`first_self_intersection` finds every
-    crossing (and integrates the frame: several times slower)."""
+    crossing (and integrates the frame: several times slower).  An orbit with a method
+    ``_axial_returns(s)`` (a :class:`tendril.Perversion`) answers for the grid itself, from the
+    exact integral of its interpolant, evaluated only where z can decrease."""
     ds = check_real("ds", ds, lo=0.0, hi=1.0, hi_closed=True)
     S = float(orbit.core_half_length) + 2.0 * float(orbit.turn_length)
     s = np.linspace(0.0, S, max(32, math.ceil(S / ds)) + 1)
+    returns = getattr(orbit, "_axial_returns", None)
+    if returns is not None:
+        return bool(returns(s))
     F3 = orbit.evaluate(s)[:, 2]
     z = np.concatenate([[0.0], np.cumsum(0.5 * (F3[1:] + F3[:-1]) * np.diff(s))])
     return bool(np.any(z[2:] <= 0.0))

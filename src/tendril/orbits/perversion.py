@@ -53,7 +53,7 @@ from ..model.rod import Rod, check_rod
 from ..model.solution import arclength
 from ..numerics import shooting as _shooting
 from ..numerics.collocation import SAFETY, collocate_half_orbit, mesh_step
-from ..numerics.dense import HalfOrbit
+from ..numerics.dense import HalfOrbit, linear_tail
 from ..numerics.shooting import (
     NUMERICAL_ERRORS,
     SCRATCH_SCANS,
@@ -259,16 +259,109 @@ class Perversion(RodOrbit):
         the slowest unstable eigenvalue, A the largest singular value of its real and imaginary
         parts) reaches WIDTH_FRACTION |X+ - X-|, in the scale-free units of :attr:`width`.  It
         varies smoothly with the tension where :attr:`width` jumps by whole turns of the tail's
-        oscillation; it is not defined at T* itself (the two modes merge there)."""
-        lam, V = np.linalg.eig(self._half.sub.Au)
-        j = int(np.argmin(lam.real))
-        c = np.linalg.solve(V, self._half.xi.astype(complex))
-        w = (2.0 if abs(lam[j].imag) > 0.0 else 1.0) * c[j] * (self._half.sub.Qu @ V[:, j])
-        A = float(np.linalg.svd(np.column_stack([w.real, w.imag]), compute_uv=False)[0])
+        oscillation; it is not defined at T* itself (the two modes merge there: NaN).
+
+        In closed form for the 2 x 2 matrix Au (Qu is orthonormal, so A is that of the mode in E^u
+        coordinates): for a complex pair sigma +- i b, exp(Au t) xi = e^(sigma t) (xi cos bt +
+        (Au - sigma) xi sin(bt)/b), A = the largest singular value of [xi, (Au - sigma) xi / b]; for
+        real rates sigma < sigma', the mode is the spectral projection (Au - sigma') xi / (sigma - sigma')."""
+        (a, b), (c, d) = self._half.sub.Au.tolist()
+        xi = self._half.xi
+        half = 0.5 * (a + d)
+        disc = 0.25 * (a - d) ** 2 + b * c  # (difference of the eigenvalues / 2)^2
+        if disc == 0.0:
+            return math.nan
+        if disc < 0.0:
+            sigma, om = half, math.sqrt(-disc)
+            y0, y1 = ((a - half) * xi[0] + b * xi[1]) / om, (c * xi[0] + (d - half) * xi[1]) / om
+            fro = xi[0] ** 2 + xi[1] ** 2 + y0 ** 2 + y1 ** 2
+            det = xi[0] * y1 - xi[1] * y0
+            A = math.sqrt(0.5 * (fro + math.sqrt(max(fro * fro - 4.0 * det * det, 0.0))))
+        else:
+            r = math.sqrt(disc)
+            sigma, other = half - r, half + r
+            A = math.hypot((a - other) * xi[0] + b * xi[1], c * xi[0] + (d - other) * xi[1]) / (2.0 * r)
         h = self._uhelix
         thr = WIDTH_FRACTION * float(np.linalg.norm(h.state - h.state_minus))
-        u = self._half.s0 + math.log(thr / A) / float(lam[j].real)
+        u = self._half.s0 + math.log(thr / A) / sigma
         return -2.0 * u / self._k
+
+    def _axial_returns(self, s: NDArray) -> bool:
+        """Whether z(s) - z(0) (:meth:`_axial_advance`) is <= 0 at a point of the ascending grid
+        ``s`` >= 0 from s[2] on, or at a node of the core in (0, s[-1]] (where z is exact: a stricter
+        test), for :func:`tendril.geometry.thickness.core_self_intersects`.  Between the nodes z is
+        evaluated only where it can decrease: not on a core interval where the lower bound
+        F3(X+) + c0 - sum_r>0 |c_r| of the F3 polynomial (over t in [0, 1]) is positive, since there z
+        increases with s and its least value is at the interval's node nearer s = 0, which is tested."""
+        s = np.asarray(s, dtype=float)[2:]
+        if s.size == 0:
+            return False
+        c, coef = self._half.core.s, self._half.core.coef[:, :, 2]
+        a, R = self._axial_parts()
+        u = -self._k * s
+        h3 = self._uhelix
+        on = (c < 0.0) & (c >= u[-1])
+        if np.any(h3.state[2] * -c[on] + R[on] <= 0.0):  # z at the nodes, times T K
+            return True
+        need = u < c[0]  # the linear tail, where F3 >= F3(X+) - sup |Y|: z increases if that is positive
+        if np.any(need) and h3.state[2] > self._tail_bound():
+            need[:] = False
+        unsafe = h3.state[2] + coef[:, 0] - np.abs(coef[:, 1:]).sum(axis=1) <= 0.0
+        if np.any(unsafe):
+            i = np.minimum(np.maximum(np.searchsorted(c, u, side="right") - 1, 0), c.size - 2)
+            need |= unsafe[i]
+        return bool(np.any(need) and np.any(self._axial_advance(s[need], (a, R)) <= 0.0))
+
+    def _tail_bound(self) -> float:
+        """An upper bound of |X - X+| = |exp(Au t) xi| over the linear tail t <= 0 (Qu orthonormal), in
+        closed form for the 2 x 2 Au: |xi| + |(Au - sigma) xi| / b for a complex pair sigma +- i b
+        (see :attr:`width_smooth`), |P xi| + |P' xi| for real rates (P, P' the spectral projections);
+        inf where the two rates coincide."""
+        (a, b), (c, d) = self._half.sub.Au.tolist()
+        x0, x1 = self._half.xi.tolist()
+        half = 0.5 * (a + d)
+        disc = 0.25 * (a - d) ** 2 + b * c
+        if disc == 0.0:
+            return math.inf
+        r = math.sqrt(abs(disc))
+        y0, y1 = (a - half) * x0 + b * x1, c * x0 + (d - half) * x1  # (Au - half) xi
+        if disc < 0.0:
+            return math.hypot(x0, x1) + math.hypot(y0, y1) / r
+        # P = (Au - sigma') / (sigma - sigma'), P' = I - P, with sigma, sigma' = half -+ r
+        p0, p1 = 0.5 * (x0 - y0 / r), 0.5 * (x1 - y1 / r)
+        return math.hypot(p0, p1) + math.hypot(x0 - p0, x1 - p1)
+
+    def _axial_parts(self) -> tuple[NDArray, NDArray]:
+        """(a, R): the coefficients a[i, r] = c[i, r]/(r + 1) over t of the antiderivative of the core's
+        F3 polynomials (component 2 of the deviation), and R[j] = int_{s_j}^0 Y2 at the nodes."""
+        core = self._half.core
+        m = core.coef.shape[1]
+        a = core.coef[:, :, 2] / np.arange(1, m + 1)
+        return a, np.append(np.cumsum((np.diff(core.s) * a.sum(axis=1))[::-1])[::-1], 0.0)
+
+    def _axial_advance(self, s: NDArray, parts: tuple[NDArray, NDArray] | None = None) -> NDArray:
+        """z(s) - z(0) = int_0^s F3/T for s >= 0 (d3.e3 = F3/T, e3 = F/|F|; F3 is even in s), by exact
+        integration of the core's interpolating polynomials (component F3) and, beyond the core, of
+        its linear tail (int_u^s0 Qu exp(Au (x - s0)) xi dx = Qu Au^-1 (xi - exp(Au (u - s0)) xi)).
+        ``parts``: :meth:`_axial_parts`, where the caller has them."""
+        core, k, half = self._half.core, self._k, self._half
+        u = -k * np.asarray(s, dtype=float)  # unit arclengths on the left half
+        c = core.s
+        h = np.diff(c)
+        a, R = self._axial_parts() if parts is None else parts
+        i = np.minimum(np.maximum(np.searchsorted(c, u, side="right") - 1, 0), c.size - 2)
+        t = (u - c[i]) / h[i]
+        ai = a[i]
+        v = ai[:, -1]
+        for r in range(a.shape[1] - 2, -1, -1):
+            v = v * t + ai[:, r]
+        Y2 = R[i] - h[i] * v * t  # int_u^0 Y2 on the core
+        out = u < c[0]
+        if np.any(out):
+            eta = np.linalg.solve(half.sub.Au, half.xi)
+            Y2[out] = R[0] + float(half.sub.Qu[2] @ eta) - linear_tail(half.sub, eta, u[out] - c[0])[:, 2]
+        h3 = self._uhelix
+        return (h3.state[2] * -u + Y2) / (h3.tension * k)
 
     @functools.cached_property
     def _self_intersecting(self) -> bool:
