@@ -8,7 +8,8 @@ the ratio of each to its baseline measured in the same run:
    second-mesh error estimate), and the cost per point of the continuation below (one palc step:
    predictor, Newton corrector, tangent);
 2. the one-perversion branch from the bifurcation to z/L = 0.2 (``branch_from_straight``, at least
-   200 points);
+   200 points), and the same piece from ``force_extension`` with its table (once; ``--no-table``
+   skips it);
 3. the baseline: scipy ``solve_bvp`` with natural-parameter continuation on the same problem
    (tests/_finite_bvp.py: directors, secant predictor) over the same z values, per point;
 4. PyElastica's damped relaxation of one clamped state (tests/_finite_elastica.py; 2 turns, z/L =
@@ -16,7 +17,7 @@ the ratio of each to its baseline measured in the same run:
    differences in end force and maximum curvature for 40 and 80 elements and half the radius,
    extrapolated to zero element size and radius (``--quick``: 40 elements only).
 
-Usage: ``.venv/bin/python benchmarks/finite.py [--turns N] [--quick] [--repeat R]``.
+Usage: ``.venv/bin/python benchmarks/finite.py [--turns N] [--quick] [--repeat R] [--no-table]``.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import _finite_bvp as ref  # noqa: E402
 from tendril import Rod  # noqa: E402
 from tendril.continuation import PALCSettings  # noqa: E402
-from tendril.finite import ClampedRod, branch_from_straight, solve_clamped  # noqa: E402
+from tendril.finite import ClampedRod, branch_from_straight, force_extension, solve_clamped  # noqa: E402
 
 K, LAM, GAM = 1.0, 1.0, 0.75
 
@@ -53,6 +54,7 @@ def main() -> None:
     ap.add_argument("--turns", type=float, default=10.0)
     ap.add_argument("--quick", action="store_true", help="PyElastica with 40 elements only")
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--no-table", action="store_true", help="skip the force_extension run (2b)")
     args = ap.parse_args()
     p = ClampedRod(Rod(K, LAM, GAM), turns=args.turns)
     L = p.L
@@ -74,6 +76,16 @@ def main() -> None:
     n = len(b)
     print(f"one-perversion branch to z/L = 0.2: {n} points in {t_branch:.3f} s ({1e3 * t_branch / n:.2f} ms per "
           f"point; target 1.5 s for >= 200 points)")
+
+    # 2b. the same piece as force_extension builds it: palc in runs of 16 points, and per point the
+    # table (energy, perversion count, maximum curvature, stability indices, self-contact)
+    if not args.no_table:
+        t = time.process_time()
+        fe = force_extension(p, perversions=1, straight_points=0, settings=settings)
+        t_fe = time.process_time() - t
+        print(f"force_extension, one-perversion piece with its table: {len(fe)} points in {t_fe:.2f} s "
+              f"({1e3 * (t_fe - t_branch * len(fe) / n) / len(fe):.0f} ms per point for the table on top of "
+              f"the continuation); stop {fe.stop.name}")
 
     # 3. solve_bvp natural continuation over the same z values
     zs = np.asarray(b.table["z"])[1:]

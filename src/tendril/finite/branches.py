@@ -23,7 +23,7 @@ and the next one starts.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -59,11 +59,67 @@ def point_quantities(sol: ClampedSolution, *, stability: bool = True, diameter: 
         out["index_displacement"] = out["index_force"] = math.nan
     step = 0.2 / sol.rod.K  # a fine enough sampling to find coils passing through each other
     if diameter is None:
-        touch = sol.self_intersection(ds=step) is not None
+        touch = not _apart(sol) and sol.self_intersection(ds=step) is not None
     else:
         touch = sol.max_diameter(ds=step).diameter < diameter
     out["contact"] = 1.0 if touch else 0.0
     return out
+
+
+def _apart(sol: ClampedSolution) -> bool:
+    """True when the centerline certainly does not pass through itself, from the mesh values alone.
+
+    A crossing x(s1) = x(s2) closes a loop of length l = s2 - s1 with total curvature at least pi
+    (Fenchel's theorem for the loop with one corner), so l >= pi / kappa_max; the mesh points
+    nearest s1 and s2 (unit speed: within h/2 of them, h the largest mesh step) are then at most h
+    apart and at least l - h apart in arclength.  No mesh pair that far apart in arclength closer
+    than h (k-d tree) rules out every crossing; otherwise the full search decides.  kappa_max is
+    taken 25 % above the sampled maximum curvature."""
+    from scipy.spatial import cKDTree
+
+    s, x = sol.s, np.asarray(sol.Y[:, 0:3])
+    h = float(np.max(np.diff(s)))
+    kappa = 1.25 * max(sol.max_curvature, 1e-300)
+    sep = math.pi / kappa - h
+    r = 1.01 * h + 1e-9
+    pairs = cKDTree(x).query_pairs(r, output_type="ndarray")
+    return not bool(np.any(np.abs(s[pairs[:, 1]] - s[pairs[:, 0]]) >= sep)) if pairs.size else True
+
+
+#: points per palc run along a piece in z: a piece is followed run after run, so that it ends at
+#: its first contact without continuing past it
+_CHUNK = 16
+
+
+def _z_chunks(problem: ClampedRod, mode: int, st: PALCSettings) -> Iterator[tuple[Branch, Any, int]]:
+    """The piece in z from the ``mode``-th bifurcation as palc runs of at most ``_CHUNK`` points,
+    each from the last point of the one before with its tangent and the step palc would have taken
+    next (the same points as one run of ``st.max_steps``): (branch, equations, skip), skip = 1 where
+    the run's point 0 is the last point of the run before."""
+    from dataclasses import replace
+
+    from ..continuation import palc
+    from ..continuation.palc import _FAST, _GROW
+    from .solve import branch_from_straight
+
+    limit = st.max_steps
+    br, eq = branch_from_straight(problem, mode=mode, control="z", settings=replace(st, max_steps=min(_CHUNK, limit)),
+                                  throw=False)
+    yield br, eq, 0
+    total = len(br)
+    while br.stop is Status.MAX_STEPS and total < limit and br.states is not None:
+        k = len(br) - 1
+        end = [sp for sp in br.special_points if sp.kind == "end" and sp.index == k]
+        if not end or end[0].tangent is None or not br.status[k].ok:
+            return
+        ds = float(br.table["ds"][k])
+        if br.table["iterations"][k] <= _FAST:
+            ds = min(_GROW * ds, st.ds_max)
+        nxt = replace(st, ds=ds, max_steps=min(_CHUNK, limit - total) + 1)
+        br = palc(eq.problem_for_continuation(), br.states[k], float(br.values[k]), settings=nxt,
+                  tangent=end[0].tangent, throw=False)
+        yield br, eq, 1
+        total += len(br) - 1
 
 
 def _straight_rows(problem: ClampedRod, modes: Sequence[int], points: int) -> tuple[list[dict[str, float]], NDArray]:
@@ -171,47 +227,54 @@ def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (
 
     for j in modes:
         if control == "z":
-            from .solve import branch_from_straight
-
             st = settings or PALCSettings(ds=0.05, ds_max=max(0.5, 0.02 * L), tol=1e-10, max_steps=max_points,
                                           p_min=zmin * L)
-            br, eq = branch_from_straight(problem, mode=j, control="z", target=zmin * L, settings=st, throw=False)
+            chunks: Iterator[tuple[Branch, Any, int]] = _z_chunks(problem, j, st)
         else:
             assert z is not None
-            br, eq = _rotation_branch(problem, j, z, rotation_max, settings, max_points)
+            chunks = iter([(*_rotation_branch(problem, j, z, rotation_max, settings, max_points), 0)])
         start = len(rows)
-        stops.append(br.stop)
         contact_at = None
-        for i in range(len(br)):
-            ok = br.status[i].ok
-            u = np.asarray(br.states[i]) if br.states is not None else None
-            if ok and u is not None:
-                p = float(br.values[i])
-                sol = eq.unpack(u, p)
-                q = point_quantities(sol, stability=stability, diameter=diameter)
-                q["mode"] = float(j)
-                members.append((eq, u, p))
-            else:
-                q = {k: math.nan for k in BRANCH_COLUMNS}
-                q["mode"] = float(j)
-                members.append(None)
-            rows.append(q)
-            status.append(br.status[i])
-            reasons.append(br.reasons[i])
-            states.append(u if u is not None else np.full(size or 1, np.nan))
-            size = size or (u.size if u is not None else None)
-            if ok and q["contact"] == 1.0:
-                contact_at = i
+        piece_stop = Status.SUCCESS
+        for br, eq, skip in chunks:
+            piece_stop = br.stop
+            base = len(rows) - skip  # the row of the chunk's point 0
+            for i in range(skip, len(br)):
+                ok = br.status[i].ok
+                u = np.asarray(br.states[i]) if br.states is not None else None
+                if ok and u is not None:
+                    p = float(br.values[i])
+                    sol = eq.unpack(u, p)
+                    q = point_quantities(sol, stability=stability, diameter=diameter)
+                    q["mode"] = float(j)
+                    members.append((eq, u, p))
+                else:
+                    q = {k: math.nan for k in BRANCH_COLUMNS}
+                    q["mode"] = float(j)
+                    members.append(None)
+                rows.append(q)
+                status.append(br.status[i])
+                reasons.append(br.reasons[i])
+                states.append(u if u is not None else np.full(size or 1, np.nan))
+                size = size or (u.size if u is not None else None)
+                if ok and q["contact"] == 1.0:
+                    contact_at = i
+                    break
+            for sp in br.special_points:  # folds and secondary branch points palc located on the piece
+                if sp.kind != "end" and sp.index + base <= len(rows) - 1:
+                    special.append(SpecialPoint(sp.kind, sp.index + base, sp.parameter, sp.u, sp.test_value,
+                                                sp.located))
+            if contact_at is not None:  # the piece ends at its first contact, a regular end
+                piece_stop = Status.SUCCESS if piece_stop is Status.MAX_STEPS else piece_stop
                 break
+        stops.append(piece_stop)
         end = len(rows) - 1
         if control == "z":
             from .linear import critical_tensions
 
             Tc = critical_tensions(problem, j)[j - 1].tension
-            special.append(SpecialPoint("branch_point", start, L, states[start], Tc, True))
-        for sp in br.special_points:  # folds and secondary branch points palc located on the piece
-            if sp.kind != "end" and sp.index + start <= end:
-                special.append(SpecialPoint(sp.kind, sp.index + start, sp.parameter, sp.u, sp.test_value, sp.located))
+            special.insert(next((k for k, sp in enumerate(special) if sp.index >= start), len(special)),
+                           SpecialPoint("branch_point", start, L, states[start], Tc, True))
         last = rows[end][param]
         special.append(SpecialPoint("end", end, last if math.isfinite(last) else math.nan, states[end],
                                     0.0 if contact_at is not None else math.nan, True))

@@ -118,13 +118,37 @@ class ClampedSolution(RodSolution):
         h = flat - self.s[i]
         y0 = np.ascontiguousarray(np.vstack([self.Y[i], self.Y[-1:]]))
         system = ClampedSystem(self.rod)
-        K0 = np.repeat(system.rhs(self.Y[i])[:, None, :], kn.GAUSS_C.size, axis=1)
+        # first stages: g at the stage points of the quintic spline through the mesh values (within
+        # O(h^6) of the stages: two Newton iterations where the constant g(Y_i) takes five or more)
+        c = self.s[i][:, None] + h[:, None] * kn.GAUSS_C[None, :]
+        K0 = system.rhs(self._spline()(c.ravel())).reshape(flat.size, kn.GAUSS_C.size, 13)
         K0 = np.ascontiguousarray(K0)
         out = np.empty((flat.size, 13))
         G = np.empty((flat.size, 13, 13))
         kn.gauss_step_maps(kn.CLAMPED, y0, K0, np.ascontiguousarray(h), system.reference, system.params,
                            kn.GAUSS_A, kn.GAUSS_B, 1e-15, 12, out, G)
         return out.reshape(x.shape + (13,))
+
+    def _spline(self) -> Any:
+        """The quintic interpolating spline of the mesh values (cubic Hermite on short meshes; cached)."""
+        if "spline" not in self._stage_cache:
+            if self.s.size < 8:
+                from ..numerics.collocation import cubic_hermite
+
+                self._stage_cache["spline"] = cubic_hermite(ClampedSystem(self.rod), self.s, np.asarray(self.Y))
+            else:
+                from scipy.interpolate import make_interp_spline
+
+                self._stage_cache["spline"] = make_interp_spline(self.s, self.Y, k=5)
+        return self._stage_cache["spline"]
+
+    def _dense(self) -> tuple[NDArray, NDArray]:
+        """The states on 16 equal steps per mesh interval (cached; the perversion count samples
+        them all, the maximum curvature every other one)."""
+        if "dense" not in self._stage_cache:
+            s = np.linspace(0.0, self.problem.L, 16 * (self.s.size - 1) + 1)
+            self._stage_cache["dense"] = (s, self.state(s))
+        return self._stage_cache["dense"]
 
     def evaluate(self, s: ArrayLike) -> NDArray:
         """(F1, F2, F3, kappa1, kappa2, kappa3) at ``s`` (the RodSolution interface)."""
@@ -184,8 +208,8 @@ class ClampedSolution(RodSolution):
     @cached_property
     def max_curvature(self) -> float:
         """max over [0, L] of sqrt(kappa1^2 + kappa2^2), refined by a parabola through the best sample."""
-        s = np.linspace(0.0, self.problem.L, 8 * (self.s.size - 1) + 1)
-        c = np.hypot(*self.state(s)[:, 10:12].T)
+        s16, X16 = self._dense()
+        s, c = s16[::2], np.hypot(*X16[::2, 10:12].T)
         i = int(np.argmax(c))
         if 0 < i < s.size - 1:
             h = s[1] - s[0]
@@ -207,8 +231,8 @@ class ClampedSolution(RodSolution):
     @cached_property
     def segments(self) -> tuple[topology.Segment, ...]:
         """The helical segments between perversions (and the clamps), with their handedness and turns."""
-        s = np.linspace(0.0, self.problem.L, 16 * (self.s.size - 1) + 1)
-        return topology.handedness_segments(s, self.state(s), self.rod, self.turn_length)
+        s, X = self._dense()
+        return topology.handedness_segments(s, X, self.rod, self.turn_length)
 
     @property
     def helix_turns(self) -> tuple[float, ...]:
