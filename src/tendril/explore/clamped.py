@@ -8,7 +8,6 @@ the point (z/L, T) beside the perversion spring (60) of the infinite rod.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
@@ -21,15 +20,15 @@ from ..geometry.frame import Shape, rod_shape
 from ..helices.equilibria import asymptotic_helix
 from ..orbits.vocabulary import json_safe
 from .compute import (
-    RINGS_PER_LENGTH,
     contact_points,
     file_data,
     plane_data,
     profile_data,
+    ring_count,
     spring_data,
     tube_data,
 )
-from .params import MAX_RINGS, ClampedView
+from .params import ClampedView
 
 __all__ = ["ClampedExplorer", "python_call"]
 
@@ -65,8 +64,7 @@ class ClampedExplorer:
     @staticmethod
     def shape(sol: ClampedSolution) -> Shape:
         L = sol.problem.L
-        n = int(min(MAX_RINGS, max(64, math.ceil(L * RINGS_PER_LENGTH)))) + 1
-        return rod_shape(sol, np.linspace(0.0, L, n), max_step=0.1)
+        return rod_shape(sol, np.linspace(0.0, L, ring_count(L)), max_step=0.1)
 
     def view(self, view: ClampedView) -> dict[str, Any]:
         """Everything the page draws, as JSON values."""

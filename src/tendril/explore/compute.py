@@ -7,7 +7,8 @@ asymptotic helices, :func:`tendril.contact.self_contact_limit`), the ellipse (50
 boundary (82)-(83) in the curvature-torsion plane, the profiles along s, the perversion spring (60)
 and the files to download.
 
-Large arrays go to the page as base64 little-endian float32/int32 (what WebGL draws from).
+Large arrays go to the page as base64 little-endian float32 (what WebGL draws from); the tube's faces
+are not sent: the page builds them from the number of rings and sides (see :func:`tube_data`).
 """
 
 from __future__ import annotations
@@ -40,12 +41,15 @@ from ..orbits.vocabulary import json_safe
 from .params import MAX_RINGS, MAX_STEPS, ClampedView, View
 
 __all__ = ["Explorer", "DOWNLOADS", "python_call", "ORBIT_COLUMNS", "tube_data", "contact_points", "profile_data",
-           "file_data", "plane_data", "spring_data"]
+           "file_data", "plane_data", "spring_data", "ring_count"]
 
 #: Vertices of one ring of the drawn tube.
 SIDES = 10
 #: Rings per unit length of the drawn tube where the window allows (:data:`MAX_RINGS` caps them).
 RINGS_PER_LENGTH = 5.0
+#: The number of rings is rounded up to a multiple of this, so that a slider step keeps it (and the
+#: page keeps the tube's faces and WebGL buffers: a new vertex count costs the 3-D view ~30 ms).
+RING_STEP = 64
 #: Points of the drawn profiles (and of the orbit in the curvature-torsion plane).
 PROFILE_POINTS = 300
 #: Recent orbits kept for warm starts.
@@ -112,8 +116,7 @@ class Explorer:
         S = default_half_length(pv, view.turns)
         check_size(f"the window s in [-{S:.6g}, {S:.6g}] (turns = {view.turns:g}) in steps <= 1", 2.0 * S, MAX_STEPS,
                    "fewer turns, or a tension farther from K^2/Gamma")
-        n = int(min(MAX_RINGS, max(64, math.ceil(2.0 * S * RINGS_PER_LENGTH)))) + 1
-        return rod_shape(pv, np.linspace(-S, S, n), max_step=min(1.0, max(0.05, 2.0 * S / MAX_STEPS)))
+        return rod_shape(pv, np.linspace(-S, S, ring_count(2.0 * S)), max_step=min(1.0, max(0.05, 2.0 * S / MAX_STEPS)))
 
     # -- the view ----------------------------------------------------------------------------
 
@@ -179,6 +182,13 @@ class Explorer:
         return file_data(shape, fmt, {"tendril_version": __version__, "view": view.query, **pv.to_dict()}, view.D)
 
 
+def ring_count(length: float) -> int:
+    """Rings of a drawn tube of this length: :data:`RINGS_PER_LENGTH` per unit length rounded up to a
+    multiple of :data:`RING_STEP`, at least 64, at most :data:`MAX_RINGS`, plus the closing one."""
+    n = RING_STEP * math.ceil(length * RINGS_PER_LENGTH / RING_STEP)
+    return int(min(MAX_RINGS, max(64, n))) + 1
+
+
 def file_data(shape: Shape, fmt: str, doc: dict[str, Any], D: float) -> bytes:
     """The download ``fmt`` of a drawn rod: the orbit on the drawn grid as CSV (:data:`ORBIT_COLUMNS`),
     the document ``doc`` as JSON, the tube as STL or OBJ (:func:`tendril.export_stl`, :func:`tendril.export_obj`)."""
@@ -198,13 +208,15 @@ def file_data(shape: Shape, fmt: str, doc: dict[str, Any], D: float) -> bytes:
 
 
 def tube_data(shape: Shape, D: float) -> dict[str, Any]:
-    """The tube of diameter D around ``shape`` (:func:`tendril.tube_mesh`), arrays in base64, with the
-    handedness sign per vertex (+1 right-handed, -1 left-handed)."""
+    """The tube of diameter D around ``shape`` (:func:`tendril.tube_mesh`): the vertices in base64
+    float32, the handedness sign per ring (+1 right-handed, -1 left-handed) in base64 int8, and the
+    ``rings`` and ``sides`` from which the page builds the faces (the layout of :func:`tendril.tube_mesh`
+    with caps: ring quads as two triangles, then a fan at each end), so the faces, the same for every
+    view with the same number of rings, never travel."""
     mesh = tube_mesh(shape, max(D, 1e-3), sides=SIDES, caps=True)
     v = mesh.vertices
     return {"x": _b64(v[:, 0], "<f4"), "y": _b64(v[:, 1], "<f4"), "z": _b64(v[:, 2], "<f4"),
-            "i": _b64(mesh.faces[:, 0], "<i4"), "j": _b64(mesh.faces[:, 1], "<i4"),
-            "k": _b64(mesh.faces[:, 2], "<i4"), "hand": _b64(mesh.point_data["handedness"], "<f4"),
+            "hand": _b64(mesh.point_data["handedness"][: mesh.rings * mesh.sides : mesh.sides], "i1"), "rings": int(mesh.rings), "sides": int(mesh.sides),
             "vertices": int(v.shape[0]), "faces": int(mesh.faces.shape[0])}
 
 

@@ -157,7 +157,60 @@ function showError(message) {
 // -- drawing ------------------------------------------------------------------------------------
 function bytes(b64) { const s = atob(b64), a = new Uint8Array(s.length); for (let i = 0; i < s.length; i++) a[i] = s.charCodeAt(i); return a.buffer; }
 const f32 = b64 => new Float32Array(bytes(b64));
-const i32 = b64 => new Int32Array(bytes(b64));
+const i8 = b64 => new Int8Array(bytes(b64));
+// the faces of tendril.tube_mesh(..., caps=True) with n rings of m sides: two triangles per quad between
+// rings, then a fan at each end (its vertices after the rings: rim0, centre0, rim1, centre1); the same
+// for every view with the same n and m, so they are built once and kept
+const FACES = new Map();
+function tubeFaces(n, m) {
+  const key = n + "," + m;
+  if (FACES.has(key)) return FACES.get(key);
+  const q = (n - 1) * m, nf = 2 * q + 2 * m, I = new Int32Array(nf), J = new Int32Array(nf), K = new Int32Array(nf);
+  for (let r = 0; r < n - 1; r++) for (let j = 0; j < m; j++) {
+    const f = r * m + j, a = r * m + j, b = r * m + (j + 1) % m, c = a + m, d = b + m;
+    I[f] = a; J[f] = b; K[f] = d; I[q + f] = a; J[q + f] = d; K[q + f] = c;
+  }
+  const base = n * m, c0 = base + m, c1 = base + 2 * m + 1;
+  for (let j = 0; j < m; j++) {
+    const f = 2 * q + j, g = 2 * q + m + j;
+    I[f] = c0; J[f] = base + (j + 1) % m; K[f] = base + j;
+    I[g] = c1; J[g] = c0 + 1 + j; K[g] = c0 + 1 + (j + 1) % m;
+  }
+  if (FACES.size > 16) FACES.clear();
+  const out = { i: I, j: J, k: K };
+  FACES.set(key, out);
+  return out;
+}
+function tubeHand(hand, m) {  // the handedness of each ring -> of each vertex (the caps: their end ring's)
+  const n = hand.length, h = new Float32Array(n * m + 2 * (m + 1));
+  for (let r = 0; r < n; r++) h.fill(hand[r], r * m, (r + 1) * m);
+  h.fill(hand[0], n * m, n * m + m + 1); h.fill(hand[n - 1], n * m + m + 1);
+  return h;
+}
+// the 3-D view's box: the data's bounds rounded outward to a grid (a power of 2, about 1/16 of each
+// side) with the data's aspect ratio (normalised as Plotly's aspectmode "data" does), so that a slider
+// step keeps the box and Plotly does not rebuild the scene's axes (a new box each time: ~40 ms in
+// software WebGL)
+function sceneBox(xyz) {
+  const lo = xyz.map(a => a.reduce((m, v) => Math.min(m, v), Infinity)), hi = xyz.map(a => a.reduce((m, v) => Math.max(m, v), -Infinity));
+  const ranges = lo.map((l, i) => {
+    const g = 2 ** Math.round(Math.log2(Math.max(hi[i] - l, 1e-9) / 16));
+    return [g * Math.floor(l / g), g * Math.ceil(hi[i] / g)];
+  });
+  const len = ranges.map(r => r[1] - r[0]), m = Math.cbrt(len[0] * len[1] * len[2]);  // as Plotly's aspectmode "data"
+  return { ranges, ratio: { x: len[0] / m, y: len[1] / m, z: len[2] / m } };
+}
+// nothing in the 3-D view is hovered (hoverinfo "skip"), but Plotly's WebGL scene still draws every
+// object a second time into a picking buffer and reads it back after each redraw, which in software
+// WebGL doubles the drawing and waits for it (~80 ms); objects without pick slots are left out of it
+function noPicking(gd) {
+  const glplot = gd._fullLayout?.scene?._scene?.glplot;
+  for (const obj of glplot?.objects ?? []) {
+    if (!obj.pickSlots) continue;
+    Object.getPrototypeOf(obj).pickSlots = 0;
+    glplot.remove(obj); glplot.add(obj);  // re-counts the pick slots (and frees the unused buffers)
+  }
+}
 const AX = { zeroline: false, gridcolor: "#eee" };
 const BASE = { margin: { l: 50, r: 10, t: 30, b: 40 }, font: { size: 11 }, legend: { orientation: "h", y: -0.25 },
                paper_bgcolor: "#fff", plot_bgcolor: "#fff" };
@@ -169,17 +222,21 @@ async function render(v, job) {
   const s = f32(pr.s), curv = f32(pr.curvature), twist = f32(pr.twist);
   const rod = [{
     // the helix axis (e3) drawn horizontally: page (x, y, z) = rod (z, x, y)
-    type: "mesh3d", x: f32(tube.z), y: f32(tube.x), z: f32(tube.y), i: i32(tube.i), j: i32(tube.j), k: i32(tube.k),
-    intensity: f32(tube.hand), cmin: -1, cmax: 1, showscale: false, hoverinfo: "skip", name: "rod",
+    type: "mesh3d", x: f32(tube.z), y: f32(tube.x), z: f32(tube.y), ...tubeFaces(tube.rings, tube.sides),
+    intensity: tubeHand(i8(tube.hand), tube.sides), cmin: -1, cmax: 1, showscale: false, hoverinfo: "skip", name: "rod",
     colorscale: [[0, "#1f77b4"], [0.5, "#1f77b4"], [0.5, "#d62728"], [1, "#d62728"]],
     lighting: { ambient: 0.45, diffuse: 0.8, specular: 0.25, roughness: 0.6 }, lightposition: { x: 1e4, y: 1e4, z: 2e4 },
   }, {
     type: "scatter3d", mode: "markers", x: v.contacts.z, y: v.contacts.x, z: v.contacts.y, name: "self-contact",
     marker: { size: 4, color: "#000" }, hoverinfo: "skip",
   }];
-  const noax = { visible: false };
+  const box = sceneBox([rod[0].x, rod[0].y, rod[0].z]);
+  // axes drawn as nothing (not visible: false, with which Plotly ignores the range and the ticks)
+  const noax = r => ({ autorange: false, range: r, tickvals: [], showgrid: false, showline: false, zeroline: false,
+    showticklabels: false, showbackground: false, showspikes: false, title: { text: "" } });
   const rodLayout = { margin: { l: 0, r: 0, t: 0, b: 0 }, showlegend: false, uirevision: "rod",
-    scene: { aspectmode: "data", xaxis: noax, yaxis: noax, zaxis: noax, camera: { eye: { x: 0.0, y: 2.6, z: 1.3 } } } };
+    scene: { aspectmode: "manual", aspectratio: box.ratio, xaxis: noax(box.ranges[0]), yaxis: noax(box.ranges[1]),
+             zaxis: noax(box.ranges[2]), camera: { eye: { x: 0.0, y: 2.6, z: 1.3 } } } };
   // the three 2-D views are the panels of one figure (one redraw instead of three)
   const plane = [
     { x: pl.ellipse.kappa, y: pl.ellipse.tau, mode: "lines", name: "ellipse (50)", line: { color: "#999", dash: "dash" } },
@@ -212,6 +269,7 @@ async function render(v, job) {
     yaxis3: { ...AX, anchor: "x3", title: { text: "tension T" } } };
   const t2 = performance.now();
   await Plotly.react("rod3d", rod, rodLayout, CONFIG);
+  noPicking(document.getElementById("rod3d"));
   const t3 = performance.now();
   await Plotly.react("plots", [...plane, ...prof, ...spring], plotsLayout, CONFIG);
   const t4 = performance.now();
