@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 
 import tendril as t
+from _permissions import obeys_permissions
 from tendril import ParameterError
 from tendril._validate import check_choice, check_int, check_real
 from tendril.cli import main
@@ -69,23 +70,6 @@ DEV_RHS = [0.0, 0.0, 0.0, 2.0, -1.0, 0.0]
 JAC = [1.0, -1.0, 1.0, -1.0 / 0.75]
 
 
-def _obeys_permissions() -> list[str] | None:
-    """The command prefix under which a child process obeys file permissions, or None."""
-    if os.geteuid() != 0:
-        return []
-    if shutil.which("setpriv") is None:
-        return None
-    prefix = ["setpriv", "--bounding-set=-all", "--inh-caps=-all"]
-    probe = Path(os.environ.get("TMPDIR", "/tmp")) / f"tendril-perm-{os.getpid()}"
-    probe.mkdir(mode=0o555, exist_ok=True)
-    try:
-        r = subprocess.run([*prefix, sys.executable, "-c", f"open({str(probe / 'x')!r}, 'w')"],
-                           capture_output=True, text=True)
-        return prefix if r.returncode != 0 and "Permission" in r.stderr else None
-    finally:
-        probe.rmdir()
-
-
 def _copy_package(root: Path) -> Path:
     site = root / "site"
     shutil.copytree(SRC, site / "tendril", ignore=shutil.ignore_patterns("__pycache__"))
@@ -116,7 +100,7 @@ needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed"
 @pytest.fixture(scope="module")
 def read_only_install(tmp_path_factory):
     """A copy of the package with a pre-built cache for dev_rhs only, then made read-only."""
-    prefix = _obeys_permissions()
+    prefix = obeys_permissions()
     if prefix is None:
         pytest.skip("cannot run a child that obeys file permissions here (root without setpriv)")
     root = tmp_path_factory.mktemp("ro-install")
@@ -155,7 +139,7 @@ def test_read_only_install_compiles_what_it_lacks_in_memory_with_one_line(read_o
 
 @needs_numba
 def test_read_only_install_without_any_cache_compiles_in_memory(tmp_path):
-    prefix = _obeys_permissions()
+    prefix = obeys_permissions()
     if prefix is None:
         pytest.skip("cannot run a child that obeys file permissions here")
     tmp_path.chmod(0o755)

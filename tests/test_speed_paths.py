@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 import tendril as t
+from _permissions import obeys_permissions
 from tendril.numerics import shooting as sh
 from tendril.numerics.kernels import _dop853_tableau, _jit
 from tendril.orbits import perversion as P
@@ -127,23 +128,6 @@ JAC = [1.0, -1.0, 1.0, -1.0 / 0.75]
 DEV_RHS = [0.0, 0.0, 0.0, 2.0, -1.0, 0.0]
 
 
-def _obeys_permissions() -> list[str] | None:
-    """The command prefix under which a child process obeys file permissions, or None."""
-    if os.geteuid() != 0:
-        return []
-    if shutil.which("setpriv") is None:
-        return None
-    prefix = ["setpriv", "--bounding-set=-all", "--inh-caps=-all"]
-    probe = Path(os.environ.get("TMPDIR", "/tmp")) / f"tendril-speed-perm-{os.getpid()}"
-    probe.mkdir(mode=0o555, exist_ok=True)
-    try:
-        r = subprocess.run([*prefix, sys.executable, "-c", f"open({str(probe / 'x')!r}, 'w')"],
-                           capture_output=True, text=True)
-        return prefix if r.returncode != 0 and "Permission" in r.stderr else None
-    finally:
-        probe.rmdir()
-
-
 def _install(root: Path) -> Path:
     site = root / "site"
     shutil.copytree(SRC, site / "tendril", ignore=shutil.ignore_patterns("__pycache__"))
@@ -168,7 +152,7 @@ def _read_only(path: Path, on: bool) -> None:
 
 
 def test_read_only_installation_caches_in_the_user_cache_folder(tmp_path):
-    prefix = _obeys_permissions()
+    prefix = obeys_permissions()
     if prefix is None:
         pytest.skip("cannot run a child that obeys file permissions here (root without setpriv)")
     tmp_path.chmod(0o755)
