@@ -11,22 +11,33 @@ the ratio of each to its baseline measured in the same run:
    200 points), and the same piece from ``force_extension`` with its table (once; ``--no-table``
    skips it);
 3. the baseline: scipy ``solve_bvp`` with natural-parameter continuation on the same problem
-   (tests/_finite_bvp.py: directors, secant predictor) over the same z values, per point;
-4. PyElastica's damped relaxation of one clamped state (tests/_finite_elastica.py; 2 turns, z/L =
-   0.8 from z/L = 0.857) against ``solve_clamped`` there: wall times and their ratio, and the
-   differences in end force and maximum curvature for 40 and 80 elements and half the radius,
-   extrapolated to zero element size and radius (``--quick``: 40 elements only).
+   (tests/_finite_bvp.py: directors, secant predictor) over the same z values, per point.
 
-Usage: ``.venv/bin/python benchmarks/finite.py [--turns N] [--quick] [--repeat R] [--no-table]``.
+The comparison with PyElastica's relaxation of one state is benchmarks/finite_pyelastica.py.
+
+Usage: ``.venv/bin/python benchmarks/finite.py [--turns N] [--quick] [--repeat R] [--no-table]
+[--blas-threads T]`` (``--quick``: accepted, as before; it changes nothing here now).  BLAS runs on
+``--blas-threads`` threads (default 1, set before numpy is imported, unless OPENBLAS_NUM_THREADS
+is set already): the dense systems here have at most a few hundred unknowns, and the CPU time of
+idle BLAS worker threads spinning on a shared machine is not work (measured before the speed-ups
+of December 2026: 43 s of CPU time for the branch with the default threads on a loaded 2-core
+machine, 8-9 s with one).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
 from pathlib import Path
+
+if __name__ == "__main__":  # before numpy is imported: see the module docstring
+    _flag = "--blas-threads"
+    _threads = sys.argv[sys.argv.index(_flag) + 1] if _flag in sys.argv[:-1] else "1"
+    for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_name, _threads)
 
 import numpy as np
 
@@ -52,13 +63,14 @@ def cpu(f, repeat: int) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--turns", type=float, default=10.0)
-    ap.add_argument("--quick", action="store_true", help="PyElastica with 40 elements only")
+    ap.add_argument("--quick", action="store_true", help="no effect (kept for old command lines)")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--no-table", action="store_true", help="skip the force_extension run (2b)")
+    ap.add_argument("--blas-threads", type=int, default=1, help="BLAS threads (read before numpy is imported)")
     args = ap.parse_args()
     p = ClampedRod(Rod(K, LAM, GAM), turns=args.turns)
     L = p.L
-    print(f"clamped rod: {args.turns:g} turns, L = {L:.6g}")
+    print(f"clamped rod: {args.turns:g} turns, L = {L:.6g}; BLAS threads: {os.environ.get('OPENBLAS_NUM_THREADS')}")
 
     # 1. one equilibrium from a neighbour
     near = solve_clamped(p, z=0.61 * L)
@@ -97,35 +109,7 @@ def main() -> None:
           f"({1e3 * t_base / len(base):.1f} ms per point); ratio baseline/ours = {t_base / t_branch:.1f} "
           f"(target >= 20); max |T difference| = {dT:.2e} (solve_bvp at tol 1e-6)")
 
-    # 4. PyElastica
-    import _finite_elastica as peer
-
-    L2 = 2 * np.pi * 2
-    zz = L2 * (1 - np.concatenate([np.linspace(0.001**0.5, 0.05**0.5, 12) ** 2, np.linspace(0.06, 0.2, 18)]))
-    br2 = ref.natural_branch(K, LAM, GAM, L2, zz)
-    a, e = br2[-8], br2[-1]
-    p2 = ClampedRod(Rod(K, LAM, GAM), turns=2)
-    t = time.perf_counter()
-    ours = solve_clamped(p2, z=e.z)
-    t_ours = time.perf_counter() - t
-    runs = [(40, 0.008)] if args.quick else [(40, 0.008), (80, 0.008), (40, 0.004)]
-    res = {}
-    for elements, r in runs:
-        got = peer.relax(K, LAM, GAM, L2, start=lambda s: (a.centerline(s), a.frames(s)), z0=a.z, z1=e.z,
-                         elements=elements, radius=r * L2, ramp=10.0, hold=300.0, damping=0.5)
-        res[(elements, r)] = got
-        print(f"PyElastica {elements} elements, radius {r:g} L: {got.wall:.1f} s wall ({got.steps} steps); "
-              f"T {got.tension:.6f} vs {ours.tension:.6f} ({got.tension / ours.tension - 1:+.2e}), max curvature "
-              f"{got.max_curvature:.6f} vs {ours.max_curvature:.6f} ({got.max_curvature / ours.max_curvature - 1:+.2e})"
-              f"; wall ratio PyElastica/solve_clamped from scratch = {got.wall / t_ours:.0f}")
-    if not args.quick:
-        for name in ("tension", "max_curvature"):
-            v = {k: getattr(g, name) for k, g in res.items()}
-            # first order in h^2 and r^2: v = v0 + a h^2 + b r^2
-            ext = v[(80, 0.008)] - (v[(40, 0.008)] - v[(80, 0.008)]) / 3 + (v[(40, 0.004)] - v[(40, 0.008)]) * 4 / 3
-            print(f"  extrapolated to h, r -> 0: {name} {ext:.6f} vs {getattr(ours, name):.6f} "
-                  f"({ext / getattr(ours, name) - 1:+.2e})")
-    print(f"solve_clamped from scratch at that state: {t_ours:.3f} s wall")
+    print("the comparison with PyElastica's relaxation of one state: benchmarks/finite_pyelastica.py")
 
 
 if __name__ == "__main__":

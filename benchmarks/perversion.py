@@ -7,9 +7,11 @@ the same run:
 
 * the floor of a solve from scratch is one compiled pass over its half orbit (``kernels.shoot`` at
   the orbit's label, timed here) times the passes the orbit needs: a 12-label scan (13 passes at the
-  scan tolerance, no tangent) and 3 Newton passes at the final tolerance with the tangent;
+  scan tolerance, no tangent, as the scan shoots them; 12 where label 2 pi is not shot again) and 3
+  Newton passes at the final tolerance with the tangent;
 * the floor of the family is 2 such Newton passes per member (a predicted label is shot once and
-  confirmed once), with the pass of the mu = -0.1 orbit;
+  confirmed once), with the pass of the mu = -0.1 orbit; the family row also says how much of its
+  time the compiled kernels take (every kernel called from Python timed while it runs);
 * the floor of a collocation solve is one collocation of the converged orbit from itself (its Newton
   passes on the final mesh and the error estimate);
 * the baseline is a plain SciPy shooter: ``solve_ivp`` (DOP853, rtol 1e-12) with a Python right-hand
@@ -151,8 +153,10 @@ def baseline_family(tensions, every: int) -> tuple[float, int, int]:
 
 
 def one_pass(T: float | None = None, *, mu: float | None = None, rtol: float, tangent: bool,
-             repeat: int = 5) -> float:
-    """CPU seconds of one compiled shot along the perversion's half orbit at T (or mu)."""
+             repeat: int = 5, scan: bool = False) -> float:
+    """CPU seconds of one compiled shot along the perversion's half orbit at T (or mu); with
+    ``scan``, as the scan shoots it (``kernels.shoot_labels`` with its longest step
+    ``shooting.SCAN_STEP``, in trees that have one)."""
     pv = _solved(T, mu)
     helix = t.asymptotic_helix(ROD, T, mu=mu)
     sub = sh.fixed_point_subspaces(ROD, helix)
@@ -161,6 +165,12 @@ def one_pass(T: float | None = None, *, mu: float | None = None, rtol: float, ta
     n = 10 * pv.nodes[0].size + 1000
     S, Y = np.empty(n), np.empty((n, 6))
     p = np.array([ROD.K, ROD.Lambda, ROD.Gamma, ROD.tau0])
+    step = getattr(sh, "SCAN_STEP", None)
+    if scan and step is not None:
+        labels, out = np.array([float(label)]), np.empty((1, 3))
+        batch = (chart.Qu, chart.Au, chart.LT, chart.LinvT, labels, sh.START_DISTANCE, sub.Xs, p, sub.Qc,
+                 float(rtol), sh.initial_step(sub), step, 1e9, 1, S, Y, out)
+        return median_time(lambda: _kernels.shoot_labels(*batch), repeat)
     args = (chart.Qu, chart.Au, chart.LT, chart.LinvT, float(label), sh.START_DISTANCE, sub.Xs, p, sub.Qc,
             float(rtol), sh.initial_step(sub), 1e9, 1, 1 if tangent else 0, S, Y)
     return median_time(lambda: _kernels.shoot(*args), repeat)
@@ -178,9 +188,46 @@ def scan_tolerance(T: float | None = None, *, mu: float | None = None) -> float:
 
 
 def scratch_floor(T: float | None = None, *, mu: float | None = None, repeat: int = 5) -> float:
-    """13 scan passes + 3 Newton passes with the tangent (module docstring)."""
-    return (13 * one_pass(T, mu=mu, rtol=scan_tolerance(T, mu=mu), tangent=False, repeat=repeat)
+    """The scan passes (13 labels over the circle; 12 in trees that shoot label 2 pi once, those
+    with ``shooting.SCAN_STEP``) + 3 Newton passes with the tangent (module docstring)."""
+    scans = 12 if hasattr(sh, "SCAN_STEP") else 13
+    return (scans * one_pass(T, mu=mu, rtol=scan_tolerance(T, mu=mu), tangent=False, repeat=repeat, scan=True)
             + 3 * one_pass(T, mu=mu, rtol=1e-12, tangent=True, repeat=repeat))
+
+
+def compiled_share(f, repeat: int) -> tuple[float, dict[str, float]]:
+    """CPU seconds of ``f()`` (median of ``repeat``) spent in the compiled kernels, by kernel: every
+    kernel the package namespace holds is wrapped by a timer while ``f`` runs (the kernels call
+    each other inside compiled code, so only the calls from Python are counted, once)."""
+    names = [k for k, v in vars(_kernels).items() if hasattr(v, "py_func")]
+    spent: dict[str, list[float]] = {k: [] for k in names}
+    f()  # compiles / loads what f needs
+    saved = {k: getattr(_kernels, k) for k in names}
+
+    def timed(k, g):
+        def w(*a):
+            t0 = time.process_time()
+            try:
+                return g(*a)
+            finally:
+                acc[k] += time.process_time() - t0
+        return w
+
+    totals = []
+    try:
+        for k, g in saved.items():
+            setattr(_kernels, k, timed(k, g))
+        for _ in range(repeat):
+            acc = dict.fromkeys(names, 0.0)
+            f()
+            totals.append(sum(acc.values()))
+            for k in names:
+                spent[k].append(acc[k])
+    finally:
+        for k, g in saved.items():
+            setattr(_kernels, k, g)
+    by = {k: statistics.median(v) for k, v in spent.items() if statistics.median(v) > 0}
+    return statistics.median(totals), by
 
 
 def collocation_floor(T: float, repeat: int) -> float:
@@ -278,6 +325,7 @@ def main() -> None:
 
     one = median_time(lambda: t.solve_perversion(ROD, mu=-0.1), 20 * R)
     fam = median_time(lambda: t.perversion_family(ROD, n=200), R)
+    fam_compiled, fam_kernels = compiled_share(lambda: t.perversion_family(ROD, n=200), R)
     f = t.perversion_family(ROD, n=200)
     methods = {m: int(np.sum(f.table["method"] == m)) for m in ("shooting", "collocation")}
     t3 = median_time(lambda: t.solve_perversion(ROD, 1e-3), 3)
@@ -321,6 +369,9 @@ def main() -> None:
     row("200-member family 0.02K..0.98K", f"{fam:.3f}s", b_fam_scaled, fam, floor_fam)
     print(f"  of which the derived columns: width_smooth {cols[0] * 1e3:.1f} ms, self-intersection flag "
           f"{cols[1] * 1e3:.1f} ms (per 200 members)")
+    top = sorted(fam_kernels.items(), key=lambda kv: -kv[1])[:4]
+    print(f"  of which compiled kernels {fam_compiled:.3f} s: "
+          + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in top) + f"; {methods['collocation']} collocation members")
     w = su["warm"]
     row("first solve, fresh process, disk cache (+import)", f"{w[1]:.2f}s", None, w[1], None)
     print(f"  import tendril {w[0]:.2f} s; import + first solve {w[0] + w[1]:.2f} s")

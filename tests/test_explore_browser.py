@@ -139,6 +139,39 @@ def test_tension_slider_redraws_and_shows_kappa(page):
     assert stats["rendered"] == stats["seq"] and len(stats["latencies"]) < stats["seq"]  # not one draw per key
 
 
+#: The 2-D panels drawn afresh by Plotly from the figure's data and layout, in a new element of the
+#: same size: [its curves and markers, the page's; its tick labels, the page's].
+FRESH_DRAWING = """async () => {
+  const gd = document.getElementById("plots");
+  const curves = el => Array.from(el.querySelectorAll(".scatterlayer .trace path")).map(
+    p => (p.getAttribute("d") || "") + " " + (p.getAttribute("transform") || ""));
+  const ticks = el => Array.from(el.querySelectorAll(".xtick text, .ytick text")).map(t => t.textContent);
+  const div = document.createElement("div");
+  div.style.width = gd.clientWidth + "px"; div.style.height = gd.clientHeight + "px";
+  document.body.appendChild(div);
+  await Plotly.newPlot(div, gd.data, { ...gd.layout, transition: undefined }, { displaylogo: false });
+  const out = [curves(div), curves(gd), ticks(div), ticks(gd)];
+  Plotly.purge(div); div.remove();
+  return out;
+}"""
+
+
+def test_2d_panels_after_slider_moves_equal_a_fresh_drawing(page):
+    """The page redraws only the curves that change (a transition of no duration); after moves they
+    are what a full drawing of the same figure gives, and they follow the new view."""
+    before = page.page.evaluate(FRESH_DRAWING)[1]
+    slider = page.page.locator("#s-T")
+    for key in ("ArrowLeft", "ArrowLeft", "ArrowRight", "ArrowLeft"):
+        slider.press(key)
+        page.settle()
+    fresh, drawn, fresh_ticks, drawn_ticks = page.page.evaluate(FRESH_DRAWING)
+    assert len(drawn) >= 9 and all(len(d) > 1 for d in drawn)
+    assert drawn == fresh
+    assert drawn_ticks == fresh_ticks
+    assert drawn != before  # the orbit, the profiles and the current load moved
+    assert page.errors == []
+
+
 def test_bad_value_shows_the_error_and_keeps_the_picture(page):
     kappa = page.number("kappa")
     box = page.page.locator("#v-T")

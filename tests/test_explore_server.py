@@ -64,6 +64,16 @@ def test_tension_gives_the_root_of_52(client):
     assert n["kappa"] == asymptotic_helix(Rod(), T).curvature
 
 
+def test_view_answer_says_its_time_in_the_server(client):
+    """Server-Timing ``app``: the time in the server's application, which contains the computing
+    process's own ``compute_ms`` (measured there, by another clock)."""
+    r = client.get("/api/view?T=0.85")
+    assert r.status_code == 200
+    name, dur = r.headers["server-timing"].split(";dur=")
+    assert name == "app"
+    assert float(dur) >= r.json()["numbers"]["compute_ms"] > 0
+
+
 def test_poisson_ratio_is_a_circular_rod(client):
     n = view(client, "nu=0.5&T=0.7")["numbers"]
     assert n["Lambda"] == 1.0 and n["Gamma"] == pytest.approx(2 / 3, rel=1e-15)  # 1/(1 + nu), ERRATA 3

@@ -121,7 +121,10 @@ def polygon_writhe(P):
     total = 0.0
 
     def unit(v):
-        return v / np.linalg.norm(v, axis=1)[:, None]
+        # a zero normal (collinear segment pairs, e.g. an end exactly on the axis): that pair
+        # contributes zero solid angle
+        nv = np.linalg.norm(v, axis=1)[:, None]
+        return np.divide(v, nv, out=np.zeros_like(v), where=nv > 0)
 
     def asin_dot(a, b):
         return np.arcsin(np.clip(np.sum(a * b, axis=1), -1.0, 1.0))

@@ -229,3 +229,80 @@ def test_quasistatic_bad_input() -> None:
         quasistatic(PROBLEM, [0.5 * L2])
     with pytest.raises(ParameterError, match="z_path"):
         quasistatic(PROBLEM, [0.5 * L2, 2 * L2])
+
+
+# -- how pieces end ----------------------------------------------------------------------------------
+TWO = ClampedRod(ROD, turns=2)
+
+
+def _own_min_distance(m, L: float, h: float = 0.005) -> float:
+    """The least distance between centerline samples (step h) at least pi / (1.25 kappa_max) apart
+    in arclength (a loop is at least that long, Fenchel): brute force, independent of the package's
+    contact search."""
+    s = np.arange(0.0, L + h / 2, h)
+    x = m.centerline(s)
+    sep = np.pi / (1.25 * m.max_curvature)
+    return min(float(np.min(np.linalg.norm(x[np.abs(s - si) >= sep] - xi, axis=1)))
+               for si, xi in zip(s, x, strict=True) if np.any(np.abs(s - si) >= sep))
+
+
+@pytest.mark.slow
+def test_piece_ends_at_first_contact_of_the_centerline() -> None:
+    """With diameter=None the one-perversion piece of a 2-turn rod ends, regularly, at the first point
+    where its centerline passes through itself: there the brute-force least distance is below the
+    sampling step, at the point before it is far from zero."""
+    b = force_extension(TWO, perversions=1, z_min=0.02, straight_points=0, stability=False)
+    assert b.stop == Status.SUCCESS
+    end = b.points("end")[-1]
+    k = end.index
+    assert end.test_value == 0.0 and b.table["contact"][k] == 1.0 and np.all(b.table["contact"][:k] == 0.0)
+    assert b.table["z"][k] > 0.02 * TWO.L  # before z_min
+    assert _own_min_distance(b[k], TWO.L) < 0.005 < 0.05 < _own_min_distance(b[k - 1], TWO.L)
+
+
+@pytest.mark.slow
+def test_tight_loop_piece_ends_at_the_tension_bound() -> None:
+    """Past its fold the two-perversion piece of a 2-turn rod turns into a loop that tightens as the
+    tension grows (z creeps towards a limit, the curvature grows, the centerline never crosses
+    itself): it ends, regularly, at its first point above the tension bound (here 2 K^2/Gamma; by
+    default 4 K^2/Gamma) instead of running to the 400-point cap."""
+    bound = 2.0 * K**2 / GAM
+    b = force_extension(TWO, perversions=2, z_min=0.2, straight_points=0, stability=False, tension_max=bound)
+    assert b.stop == Status.SUCCESS and len(b) < 400
+    end = b.points("end")[-1]
+    T = np.asarray(b.table["tension"])
+    assert end.test_value == pytest.approx(bound) and T[end.index] > bound >= np.max(T[:end.index])
+    assert b.points("fold") and b.table["contact"][end.index] == 0.0
+    kappa = np.asarray(b.table["max_curvature"])
+    assert kappa[end.index] > 2 * kappa[b.points("fold")[0].index]
+
+
+@pytest.mark.slow
+def test_rotation_control_newton_failure_is_recorded() -> None:
+    """Under rotation control a point where Newton's method fails (one iteration allowed, steps too
+    large) is the last of the piece, with its Status, its reason and NaN in the table; the branch's
+    stop says so."""
+    bad = PALCSettings(ds=0.5, ds_max=2.0, tol=1e-10, max_iter=1, max_steps=20, ds_min=0.1, p_max=1.0)
+    b = force_extension(PROBLEM, perversions=1, control="rotation", z=0.6 * L2, rotation_max=1.0, settings=bad,
+                        stability=False)
+    assert not b.ok and b.stop != Status.SUCCESS
+    bad_rows = [k for k, s in enumerate(b.status) if not s.ok]
+    assert bad_rows == [len(b) - 1] and b.reasons[-1]
+    assert math.isnan(b.table["torque"][-1]) and math.isnan(b.table["energy"][-1])
+    assert b.status[0].ok and b.table["rotation"][0] == 0.0  # the start at n = 0 converged
+
+
+def test_bad_tension_bound() -> None:
+    with pytest.raises(ParameterError, match="tension_max"):
+        force_extension(PROBLEM, tension_max=-1.0)
+
+
+def test_branches_through_bad_input() -> None:
+    from tendril.finite.branches import branches_through
+
+    with pytest.raises(ParameterError, match="states"):
+        branches_through(PROBLEM, [], z_min=0.5, z_max=0.9)
+    with pytest.raises(ParameterError, match="z_max"):
+        branches_through(PROBLEM, [object()], z_min=0.5, z_max=0.4)  # type: ignore[list-item]
+    with pytest.raises(ParameterError, match="ClampedRod"):
+        branches_through(ROD, [], z_min=0.5, z_max=0.9)  # type: ignore[arg-type]

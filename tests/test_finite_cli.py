@@ -63,6 +63,13 @@ def test_clamped_si_input(capsys) -> None:
     ["force-extension", "--turns", "2", "--rotation", "0.2", "--out", "x"],
     ["force-extension", "--turns", "2", "--z-min", "1.2", "--out", "x"],
     ["force-extension", "--turns", "2", "--loop", "--rotation", "0.1", "--z", "0.5", "--out", "x"],
+    ["force-extension", "--turns", "3", "--end-rotation", "-1.5", "--out", "x"],
+    ["force-extension", "--turns", "3", "--loop", "--end-rotation", "-1.5", "--out", "x"],
+    ["force-extension", "--turns", "3", "--loop", "--loop-range", "0.9", "0.6", "--out", "x"],
+    ["force-extension", "--turns", "3", "--loop", "--end-rotation", "-1.5", "--loop-range", "0.6", "1.0", "--out", "x"],
+    ["force-extension", "--turns", "3", "--loop-range", "0.6", "0.9", "--out", "x"],
+    ["force-extension", "--turns", "3", "--loop", "--loop-steps", "1", "--out", "x"],
+    ["force-extension", "--turns", "3", "--rotation", "0.2", "--z", "0.5", "--end-rotation", "1", "--out", "x"],
 ])
 def test_bad_input_exit_2_one_line(capsys, argv) -> None:
     try:
@@ -88,3 +95,25 @@ def test_force_extension_files(capsys, tmp_path) -> None:
     Tc = ref.critical_tensions(1.0, 1.0, 0.75, 4 * math.pi, 1)[0][0]
     bp = [sp for sp in doc["branch"]["special_points"] if sp["kind"] == "branch_point"]
     assert bp[0]["test_value"] == pytest.approx(Tc, abs=1e-8)
+
+
+@pytest.mark.slow
+def test_force_extension_twisted_loop(capsys, tmp_path) -> None:
+    """``--loop --end-rotation -1.5 --loop-range 0.6 0.9`` on a 3-turn rod: the loop has the two jumps
+    of tests/test_finite_hysteresis.py, one each way, at the fold z/L = 0.80266 (checked there
+    against the independent solver's z(T)) and the branch point z/L = 0.73339; the branches drawn
+    cover the loop."""
+    rc, out, _ = run(capsys, "force-extension", "--turns", "3", "--loop", "--end-rotation", "-1.5", "--loop-range",
+                     "0.6", "0.9", "--loop-steps", "4", "--out", str(tmp_path), "--json")
+    assert rc == 0
+    doc = json.loads(out)
+    L = 6 * math.pi
+    jumps = doc["loop"]["transitions"]
+    assert [(j["from_perversions"], j["to_perversions"]) for j in jumps] == [(1, 0), (0, 1)]
+    assert [j["z"] / L for j in jumps] == pytest.approx([0.80266, 0.73339], abs=1e-5)
+    assert all(j["energy_drop"] > 0 for j in jumps) and doc["loop"]["rotation"] == doc["end_rotation"] == -1.5
+    assert (tmp_path / "force_extension.png").stat().st_size > 20_000
+    t = doc["branch"]["table"]
+    assert min(t["z"]) < 0.6 * L and max(t["z"]) > 0.9 * L
+    folds = [sp["parameter"] / L for sp in doc["branch"]["special_points"] if sp["kind"] == "fold"]
+    assert min(abs(f - 0.80266) for f in folds) < 1e-5  # the loading jump is at a fold of the branches drawn

@@ -76,3 +76,33 @@ def test_export_clamped_shape_round_trip(tmp_path, solution) -> None:
         assert mesh.is_watertight
         dist = np.min(np.linalg.norm(mesh.vertices[:, None, :] - x[None, ::3, :], axis=2), axis=1)
         assert np.all(dist < 0.5 * d + 0.05)
+
+
+def test_loop_jumps_drawn_vertical_at_their_z() -> None:
+    """A jump of a quasi-static loop is drawn as a dotted vertical arrow at the z of its record,
+    from the tension left to the tension landed on; the path on either side solid."""
+    from matplotlib.figure import Figure
+
+    from tendril import Status
+    from tendril.continuation import Branch
+    from tendril.figures.finite import force_extension_axes
+    from tendril.finite.branches import BRANCH_COLUMNS
+    from tendril.finite.quasistatic import Jump, Quasistatic
+
+    rows = [  # the straight rod at z = L and a piece with one perversion
+        {"z": L, "tension": 1.0, "mode": 0.0, "max_curvature": 0.0, "index_force": 0.0},
+        {"z": 0.9 * L, "tension": 0.6, "mode": 1.0, "max_curvature": 0.5, "index_force": 1.0},
+        {"z": 0.7 * L, "tension": 0.4, "mode": 1.0, "max_curvature": 0.6, "index_force": 1.0},
+    ]
+    table = {k: [r.get(k, 0.0) for r in rows] for k in BRANCH_COLUMNS} | {"ds": [0.0] * 3}
+    b = Branch("z", table, [Status.SUCCESS] * 3, [""] * 3)
+    jump = Jump(0.8 * L, "fold", 1, 0, 5.0, 4.9, 0.5, 0.3, 0)
+    nan = np.full(3, np.nan)
+    q = Quasistatic(L * np.array([0.75, 0.85, 0.9]), np.array([0.45, 0.35, 0.4]), nan, nan, nan, nan,
+                    np.array([False, True, False]), np.zeros(3), (None, None, None), (jump,), -1.5)
+    ax = force_extension_axes(b, Figure().add_subplot(), loop=q)
+    arrows = [(a.xyann, a.xy, a.arrow_patch.get_linestyle()) for a in ax.texts]
+    dotted = [(p, r) for p, r, ls in arrows if ls == ":"]
+    assert dotted == [((0.8, 0.5), (0.8, 0.3))]
+    assert ((0.75, 0.45), (0.8, 0.5), "-") in arrows and ((0.8, 0.3), (0.85, 0.35), "-") in arrows
+    assert "-1.5" in ax.get_title()

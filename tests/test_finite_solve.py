@@ -222,3 +222,71 @@ def test_adaptive_mesh_equidistributes_and_meets_the_tolerance():
     assert fine.tension == pytest.approx(sol.tension, abs=1e-9)
     mid = np.hypot(*sol.state(P.L / 2)[10:12])
     assert np.hypot(*fine.state(P.L / 2)[10:12]) == pytest.approx(mid, abs=1e-9)
+
+
+def test_shooting_reproduces_the_collocation_solution(one):
+    """The multiple shooting of ClampedEquations (Gauss steps with predicted, then simplified-Newton
+    stages: numerics.kernels.gauss_shoot_clamped) integrates the same discrete equations that the
+    collocation Newton solved as one band system: from the nodes of that solution it gives back its
+    mesh values, cold (fresh stages) and warm (the stages of a far state, predicted from their
+    sensitivities), with and without the segment derivatives."""
+    eq = ClampedEquations(P2, "z", s=one.s)
+    u = eq.pack(np.asarray(one.Y))
+    cold = eq.mesh_values(u)
+    assert np.max(np.abs(cold - one.Y)) <= 1e-11
+    far = eq.pack(lambda x: cm.straight_state(x, 0.9))
+    eq.jacobian(far, one.z)  # a full shoot elsewhere: its stages, sensitivities and factors are kept
+    J, _ = eq.jacobian(u, one.z)
+    assert np.max(np.abs(eq.mesh_values(u) - one.Y)) <= 1e-11
+    assert np.max(np.abs(eq.residual(u, one.z))) <= 1e-10
+    # the Jacobian is the derivative of the residual (central differences, a second method)
+    rng = np.random.default_rng(3)
+    v = rng.standard_normal(u.size)
+    h = 1e-5
+    fd = (eq.residual(u + h * v, one.z) - eq.residual(u - h * v, one.z)) / (2 * h)
+    assert np.max(np.abs(J @ v - fd)) <= 1e-6 * max(1.0, float(np.max(np.abs(fd))))
+
+
+def test_warm_and_cold_shoots_agree_along_a_branch():
+    """Shooting a sequence of nearby states with the stages of the one before (the continuation's
+    case) gives what a fresh shooter gives from scratch, to the stage tolerance."""
+    eq = ClampedEquations(P2, "z")
+    base = eq.pack(lambda x: cm.straight_state(x, 1.0))
+    mode = np.zeros_like(base).reshape(-1, 13)
+    mode[:, 10] = np.sin(np.pi * eq.s[eq.first] / P2.L)
+    for a in (0.0, 0.02, 0.05, 0.1):
+        u = base + a * mode.ravel()
+        Jw, _ = eq.jacobian(u, P2.L)
+        fresh = ClampedEquations(P2, "z")
+        Jc, _ = fresh.jacobian(u, P2.L)
+        assert np.max(np.abs(eq.residual(u, P2.L) - fresh.residual(u, P2.L))) <= 1e-11
+        assert np.max(np.abs(Jw - Jc)) <= 1e-8 * np.max(np.abs(Jc))
+
+
+def test_branch_tangents_from_the_corrector_are_the_tangents_at_the_points(monkeypatch):
+    """palc takes a point's tangent from the corrector's last factorisation when its last update was
+    small: that tangent agrees with the one from the Jacobian at the point itself (a second
+    factorisation there), and so do the signs of the fold and branch-point tests."""
+    import sys
+
+    from tendril.continuation import PALCSettings
+    from tendril.finite import branch_from_straight
+
+    pm = sys.modules["tendril.continuation.palc"]
+    seen = []
+    original = pm._Tracer.step_tangent
+
+    def step_tangent(self, row, ref):
+        out = original(self, row, ref)
+        seen.append((self, np.append(row.u, row.p), ref.copy(), out, self.last.step))
+        return out
+
+    monkeypatch.setattr(pm._Tracer, "step_tangent", step_tangent)
+    branch_from_straight(P2, control="z", target=0.8 * P2.L,
+                         settings=PALCSettings(ds=0.05, ds_max=0.2, tol=1e-10, p_min=0.8 * P2.L))
+    reused = [s for s in seen if s[4] <= pm._REUSE * max(1.0, float(np.max(np.abs(s[1]))))]
+    assert len(reused) >= 5
+    for tracer, x, border, (t_got, fold, bp), _ in reused:
+        t_exact, fold_exact, bp_exact = pm._tangent(tracer.problem, tracer.norm, x, border)
+        assert np.max(np.abs(t_got - t_exact)) <= 1e-5 * np.max(np.abs(t_exact))
+        assert np.sign(fold) == np.sign(fold_exact) and np.sign(bp) == np.sign(bp_exact)

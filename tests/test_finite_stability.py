@@ -170,3 +170,38 @@ def test_bad_input() -> None:
         constrained_hessian(F, L, ROD, "rotation", tension=1.0)
     with pytest.raises(ParameterError, match="tension"):
         stability_of_frames(F, L, ROD)
+
+
+def test_unstable_direction_lowers_the_energy_at_its_eigenvalue(branch2: list) -> None:
+    """The unstable eigenpair (lambda, v) of the two-perversion state (the independent solver's):
+    rotating the frames by +-t v and moving them back onto the clamp constraint changes the
+    discretised energy by lambda t^2 / 2 (the average of both sides cancels the first-order term
+    left by the O(h^2) discrete gradient), to O(t) relative."""
+    from tendril.finite.stability import _restore, _rotated, discrete_energy, end_position, unstable_direction
+
+    frames = _frames(branch2[-1])
+    h = L / SEG
+    lam, v = unstable_direction(frames, L, ROD)
+    assert lam < 0
+    v = v / np.linalg.norm(v)
+    target = end_position(frames, h)
+    E0 = discrete_energy(frames, L, ROD)
+    t = 3e-3
+    side = [discrete_energy(_restore(_rotated(frames, sg * t * v), h, target), L, ROD) for sg in (1.0, -1.0)]
+    assert 0.5 * (side[0] + side[1]) - E0 == pytest.approx(0.5 * lam * t**2, rel=5e-2)
+
+
+def test_descent_from_the_unstable_state_reaches_a_stable_one(branch2: list) -> None:
+    """Kicked along its unstable direction, the two-perversion state descends (energies strictly
+    decreasing) to a discrete equilibrium of index 0 below it, with its end on the axis at the
+    same z (the sampled frames' trapezoidal end is off the axis by O(h^2))."""
+    from tendril.finite.stability import descend, discrete_energy, end_position, unstable_direction
+
+    frames = _frames(branch2[-1])
+    d = descend(frames, L, ROD, direction=unstable_direction(frames, L, ROD)[1])
+    assert np.all(np.diff(d.energies) < 0) and d.index == 0 and d.gradient_residual < 1e-7
+    assert d.energy < discrete_energy(frames, L, ROD)
+    z = end_position(frames, L / SEG)[2]
+    assert end_position(d.frames, L / SEG) == pytest.approx([0.0, 0.0, z], abs=1e-12)
+    st = stability_of_frames(d.frames, L, ROD)
+    assert st.index_displacement == 0 and st.multiplier[2] == pytest.approx(d.multiplier[2], abs=1e-8)

@@ -283,3 +283,31 @@ def test_axial_advance_is_the_integral_of_F3():
     F3 = pv.evaluate(s)[:, 2] / pv.helix.tension
     z = np.concatenate([[0.0], np.cumsum(0.5 * (F3[1:] + F3[:-1]) * np.diff(s))])
     np.testing.assert_allclose(pv._axial_advance(s), z, rtol=0, atol=1e-6)
+
+
+class _Plain:
+    """A perversion seen through evaluate() only: core_self_intersects then integrates z by its own
+    trapezoids instead of the orbit's exact advance."""
+
+    def __init__(self, pv):
+        self.pv, self.core_half_length, self.turn_length = pv, pv.core_half_length, pv.turn_length
+
+    def evaluate(self, s):
+        return self.pv.evaluate(s)
+
+
+@pytest.mark.parametrize("kappa", [0.08, 0.5, 0.9, 0.95, 0.957, 0.97, 0.98])
+def test_the_self_intersection_flag_agrees_with_trapezoids_of_F3(kappa):
+    """The flag from the exact axial advance of the interpolants (one compiled pass over the core)
+    against the trapezoid rule of core_self_intersects on the same grid, where the trapezoids'
+    least z (error O(ds^2) ~ 1e-4 here) is clearly away from 0; the threshold kappa = 0.954967 of
+    NUMERICS.md separates the two answers."""
+    from tendril.geometry.thickness import core_self_intersects
+
+    pv = solve_perversion(Rod(), kappa=kappa)
+    S = pv.core_half_length + 2 * pv.turn_length
+    s = np.linspace(0.0, S, max(32, math.ceil(S / 0.05)) + 1)
+    F3 = pv.evaluate(s)[:, 2]
+    z = np.concatenate([[0.0], np.cumsum(0.5 * (F3[1:] + F3[:-1]) * np.diff(s))])[2:] / pv.helix.tension
+    assert abs(z.min()) > 1e-3, z.min()  # the trapezoids' answer is not in doubt
+    assert pv._self_intersecting == core_self_intersects(_Plain(pv)) == (kappa > 0.954967)

@@ -1,8 +1,9 @@
 """The paths that make the solver fast (issue 10): what they do, not how fast they are (speed is
 measured in benchmarks/perversion.py).  The DOP853 tableau the kernels carry, the steering shots of
-Newton's method, the progress line before a long solve, the compiled-kernel cache in the user's
-cache folder for a read-only installation, the compile message, the pure-Python fallback, and the
-memory a family keeps with dense=False."""
+Newton's method, the batched label scan (against single shots at a finer tolerance, and when its
+first shot runs out of node storage), the progress line before a long solve, the compiled-kernel
+cache in the user's cache folder for a read-only installation, the compile message, the
+pure-Python fallback, and the memory a family keeps with dense=False."""
 
 from __future__ import annotations
 
@@ -49,6 +50,63 @@ def test_the_returned_shot_is_at_the_requested_tolerance():
     again = sh.shoot(ROD, sub, chart, shot.label, rtol=1e-12, derivative=False)
     assert np.array_equal(again.s, shot.s) and np.array_equal(again.Y, shot.Y)
     assert abs(shot.G) <= 1e-12 and shots >= 2
+
+
+@pytest.mark.parametrize("mu", [-0.9, -0.5, -0.1])
+def test_the_slope_carried_from_the_steering_shots_is_the_tangent_at_the_root(mu):
+    # when steering stops early, the first shot at rtol integrates no tangent: its Newton step uses
+    # dF2/dlabel extrapolated from the last two steering tangents (rtol 1e-8), which must match the
+    # tangent a shot at the root integrates at rtol 1e-12 (better than the last steering tangent)
+    pv = P.solve_perversion(ROD, mu=mu)
+    sub = sh.fixed_point_subspaces(ROD, pv.helix)
+    chart = sh.make_chart(sub)
+    root = pv._label
+    a, b = (sh.shoot(ROD, sub, chart, root + d, rtol=1e-8) for d in (2e-2, 2e-4))
+    slope, ok = sh._extrapolated_slope((a.label, a.G, a.dG), (b.label, b.G, b.dG), root)
+    exact = sh.shoot(ROD, sub, chart, root, rtol=1e-12).dG
+    assert ok and abs(slope / exact - 1) <= 1e-4 and abs(slope - exact) < abs(b.dG - exact)
+
+
+@pytest.mark.parametrize("mu", [-0.9, -0.5, -0.1])
+def test_a_scan_agrees_with_single_fine_shots_and_shoots_each_orbit_once(mu):
+    # the batched scan (scan tolerance, steps up to SCAN_STEP) against one shot per label at rtol
+    # 1e-10 (steps up to 1): the same outcome and side of the crossing (F3 near +T), F2 to the
+    # ~1e-4 the scan tolerance leaves (it needs only the sign away from the roots); the label
+    # 2 pi is the orbit of label 0, shot once
+    helix = t.asymptotic_helix(ROD, mu=mu)
+    sub = sh.fixed_point_subspaces(ROD, helix)
+    chart = sh.make_chart(sub)
+    labels = np.linspace(0.0, 2 * math.pi, 13)
+    st, G, F3 = sh._scan_shots(ROD, sub, chart, labels, rtol=sh.scan_rtol(sub), crossing=1)
+    fine = [sh.shoot(ROD, sub, chart, x, rtol=1e-10, derivative=False) for x in labels]
+    assert st[-1] == st[0] and G[-1] == G[0] and F3[-1] == F3[0]
+    assert st.tolist() == [f.status for f in fine]
+    assert ((F3 > 0.5 * helix.tension) == np.array([f.X[2] > 0.5 * helix.tension for f in fine])).all()
+    assert np.max(np.abs(G - [f.G for f in fine])) <= 1e-4
+
+
+def test_a_scan_whose_first_shot_runs_out_of_storage_shoots_each_label_alone(monkeypatch):
+    # the kernel stops the batch after a first shot that runs out of node storage (status -1 for the
+    # labels it left out); the scan then shoots every label on its own, exactly as shoot() does
+    helix = t.asymptotic_helix(ROD, mu=-0.5)
+    sub = sh.fixed_point_subspaces(ROD, helix)
+    chart = sh.make_chart(sub)
+    labels = np.linspace(0.5, 2.5, 5)
+    out = np.empty((labels.size, 3))
+    p = np.array([ROD.K, ROD.Lambda, ROD.Gamma, ROD.tau0])
+    sh.kn.shoot_labels(chart.Qu, chart.Au, chart.LT, chart.LinvT, labels, sh.START_DISTANCE, sub.Xs, p, sub.Qc,
+                       1e-6, sub.initial_step, sh.SCAN_STEP, 1e4, 1, np.empty(10), np.empty((10, 6)), out)
+    assert out[0, 0] == sh.kn.EVENT_MAX_STEPS and (out[1:, 0] == -1).all() and np.isnan(out[1:, 1:]).all()
+
+    class Short(sh._NodeBuffers):  # the default storage holds only 10 nodes (an orbit of ~70 needs more)
+        def get(self, n):
+            return super().get(10 if n == 50_000 else n)
+
+    monkeypatch.setattr(sh, "_BUFFERS", Short())
+    st, G, F3 = sh._scan_shots(ROD, sub, chart, labels, rtol=1e-6, crossing=1)
+    single = [sh.shoot(ROD, sub, chart, x, rtol=1e-6, derivative=False) for x in labels]
+    assert st.tolist() == [s.status for s in single] == [sh.kn.EVENT_FOUND] * labels.size
+    assert G.tolist() == [s.G for s in single] and F3.tolist() == [s.X[2] for s in single]
 
 
 def test_a_long_solve_says_why_once_before_it_starts(capsys):

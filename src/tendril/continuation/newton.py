@@ -41,13 +41,18 @@ _GROWTH = 2.0
 
 
 class NewtonResult(NamedTuple):
-    """The outcome of :func:`correct`: the last iterate, the iterations, ||F||_inf there, the Status."""
+    """The outcome of :func:`correct`: the last iterate, the iterations, ||F||_inf there, the Status;
+    on success after at least one update also the factored matrix of the last iteration (row
+    equilibrated) and the size ||dx||_inf of the update it gave (the distance from the point where
+    that matrix was taken)."""
 
     u: Array
     p: float
     iterations: int
     residual: float
     status: Status
+    factored: Factored | SparseFactored | None = None
+    step: float = math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -245,7 +250,7 @@ def correct(
         if not (math.isfinite(r) and math.isfinite(step)):
             return NewtonResult(x[:n], float(x[n]), it, math.inf, Status.DIVERGED)
         if r <= tol or step <= tol * max(1.0, _norm(x)):
-            return NewtonResult(x[:n], float(x[n]), it, r, Status.SUCCESS)
+            return NewtonResult(x[:n], float(x[n]), it, r, Status.SUCCESS, lu, step)
         if step > _GROWTH * previous:
             return NewtonResult(x[:n], float(x[n]), it, r, Status.DIVERGED)
         previous = step

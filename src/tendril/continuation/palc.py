@@ -11,6 +11,9 @@ x_pred = x_k + ds tau_k (or along the secant) is corrected by Newton's method on
 
 whose Jacobian [[F_u, F_p], [tau_k^T]] is regular at a fold, so the branch passes folds.  The
 tangent at x_{k+1} solves [[F_u, F_p], [tau_k^T]] t = (0, 1); its orientation follows the branch.
+That is the corrector's matrix (tangent predictor): when the corrector's last Newton update was
+below 1e-7 relative, the tangent is solved with its factorisation, exact to the size of that
+update, and no Jacobian is taken at the new point (points located by bisection always take it).
 The step grows by 1.5 after a step that converged in at most 3 iterations and halves after a failed
 one, down to ds_min (``STEP_TOO_SMALL``).
 
@@ -37,7 +40,7 @@ from tendril._validate import ConvergenceError, ParameterError, Status, check_re
 
 from ._record import Row, as_state, assemble, check_direction, failure_text, member_at, raise_if
 from .branch import Branch, SpecialPoint
-from .newton import bordered, correct, dense, factor
+from .newton import NewtonResult, bordered, correct, dense, factor
 from .problem import DEFAULT_PALC, ContinuationProblem, PALCSettings
 
 __all__ = ["palc", "switch_branch"]
@@ -46,6 +49,10 @@ Array = NDArray[np.float64]
 
 _FAST = 3  # a step that converged in at most this many Newton iterations lets ds grow
 _GROW = 1.5
+#: the tangent of a point comes from the corrector's last factored matrix (no new Jacobian) when the
+#: last Newton update was at most this, relative to max(1, ||x||_inf): the matrix is then that of
+#: the point to O(update), and so is the tangent
+_REUSE = 1e-7
 
 
 class _Norm:
@@ -93,6 +100,16 @@ def _tangent(problem: ContinuationProblem, norm: _Norm, x: Array, ref: Array) ->
     return t, float(t[n]), lu.signed_rcond
 
 
+def _tangent_from(lu: Any, norm: _Norm, n: int, ref: Array) -> tuple[Array, float, float]:
+    """:func:`_tangent` from the corrector's factored bordered matrix [[F_u, F_p], [ref^T W]] (row
+    equilibrated: the sign of its determinant is that of the unscaled one, the test its signed
+    reciprocal condition number)."""
+    e = np.zeros(n + 1)
+    e[n] = 1.0
+    t = norm.unit(lu.solve(e))
+    return t, float(t[n]), lu.signed_rcond
+
+
 class _Tracer:
     """One PALC run: the points, the special points found so far and the step control."""
 
@@ -101,13 +118,24 @@ class _Tracer:
         self.rows: list[Row] = []
         self.specials: list[SpecialPoint] = []
         self.tested_from = 0  # intervals (k, k + 1) with k below this are not tested
+        self.last: NewtonResult | None = None  # the last corrector's result
 
     def corrector(self, x_pred: Array, direction: Array) -> tuple[Row, Status]:
         n = x_pred.size - 1
         s = self.settings
         res = correct(self.problem, x_pred[:n], x_pred[n], tol=s.tol, max_iter=s.max_iter,
                       border=(self.norm.w * direction, x_pred))
+        self.last = res
         return Row(res.u, res.p, 0.0, res.residual, res.iterations, res.status), res.status
+
+    def step_tangent(self, row: Row, ref: Array) -> tuple[Array, float, float]:
+        """The tangent at the corrected point ``row`` whose corrector's border row was ``ref``: from
+        the corrector's last factored matrix when its last update was below :data:`_REUSE`
+        (relative), else from the Jacobian at the point (:func:`_tangent`)."""
+        res, x = self.last, _x(row)
+        if res is not None and res.factored is not None and res.step <= _REUSE * max(1.0, float(np.max(np.abs(x)))):
+            return _tangent_from(res.factored, self.norm, x.size - 1, ref)
+        return _tangent(self.problem, self.norm, x, ref)
 
     def point_at(self, base: Row, sigma: float) -> Row | None:
         """The point of the branch at arclength coordinate sigma along base's tangent (or None)."""
@@ -145,7 +173,10 @@ class _Tracer:
                 ds *= 0.5
                 continue
             row.ds = ds
-            row.tangent, row.fold_test, row.bp_test = _tangent(problem, self.norm, _x(row), last.tangent)
+            if s.predictor == "tangent":  # the corrector's border row was last.tangent's
+                row.tangent, row.fold_test, row.bp_test = self.step_tangent(row, last.tangent)
+            else:
+                row.tangent, row.fold_test, row.bp_test = _tangent(problem, self.norm, _x(row), last.tangent)
             if row.p > s.p_max or row.p < s.p_min:
                 self.finish_at_bound(last, row, s.p_max if row.p > s.p_max else s.p_min)
                 stop = Status.SUCCESS

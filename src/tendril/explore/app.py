@@ -10,13 +10,15 @@ Requests are coalesced per client: the page sends ``X-Tendril-Client`` (a random
 ``X-Tendril-Seq`` (increasing); a view request still waiting for the computing process when a newer
 one of the same client arrives is answered 409 (superseded) without being computed.  Answers: 200,
 400 (bad parameter: the validator's message), 409 (superseded), 422 (the solver did not converge),
-504 (past the time limit), 500 (the computing process failed).
+504 (past the time limit), 500 (the computing process failed).  A view's answer carries a
+``Server-Timing`` header (``app``: milliseconds from the request to its answer in the server).
 """
 
 from __future__ import annotations
 
 import asyncio
 import importlib.util
+import time
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
@@ -116,6 +118,7 @@ def make_app(*, time_limit: float = DEFAULT_TIME_LIMIT, allowed_hosts: tuple[str
         return JSONResponse({k: {"label": label, "query": q} for k, (label, q) in PRESETS.items()})
 
     async def view(request: Request) -> Response:
+        t0 = time.perf_counter()
         try:
             q = checked(request)
             client = request.headers.get("x-tendril-client")
@@ -132,7 +135,9 @@ def make_app(*, time_limit: float = DEFAULT_TIME_LIMIT, allowed_hosts: tuple[str
         out = await compute("view", q, client, seq)
         if isinstance(out, JSONResponse):
             return out
-        return Response(out, media_type="application/json")
+        # the time from the request to its answer in this process (the browser's Resource Timing shows it)
+        timing = f"app;dur={1e3 * (time.perf_counter() - t0):.2f}"
+        return Response(out, media_type="application/json", headers={"Server-Timing": timing})
 
     async def download(request: Request) -> Response:
         fmt = request.path_params["fmt"]

@@ -36,8 +36,12 @@ __all__ = ["force_extension_axes", "turns_axes", "clamped_shapes_axes", "force_e
 MODE_COLORS = ("0.35", "#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e")
 
 
-def _mode_color(j: int) -> str:
-    return MODE_COLORS[min(int(j), len(MODE_COLORS) - 1)]
+#: colour of a piece without perversions that is not the straight rod (a twisted rod's helix)
+UNPERVERTED_COLOR = "#a6761d"
+
+
+def _mode_color(j: int, straight: bool = True) -> str:
+    return MODE_COLORS[min(int(j), len(MODE_COLORS) - 1)] if j or straight else UNPERVERTED_COLOR
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -50,52 +54,83 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
+def _length(branch: Branch) -> float:
+    """The rod's natural length L: the z of the straight rows (z = L), else from a member."""
+    t = branch.table
+    straight = [i for i, m in enumerate(t["mode"]) if m == 0 and t["max_curvature"][i] == 0]
+    if straight:
+        return float(t["z"][straight[0]])
+    for i, st in enumerate(branch.status):
+        if st.ok and branch[i] is not None:
+            return float(branch[i].problem.L)
+    return float(np.nanmax(t["z"]))
+
+
+def _loop_arrows(ax: Any, loop: Quasistatic, L: float) -> None:
+    """The path of ``loop`` as arrows: along the branch solid, each jump dotted and vertical at the
+    z where it happened (its :class:`~tendril.finite.quasistatic.Jump` record), from the tension
+    of the state left to that of the landing."""
+    lx, ly = np.asarray(loop.z) / L, np.asarray(loop.tension)
+    records = iter(loop.transitions)
+    style = {"arrowstyle": "->", "color": "k", "lw": 0.8, "ls": "-"}
+    for i in range(1, lx.size):
+        a, b = (lx[i - 1], ly[i - 1]), (lx[i], ly[i])
+        jump = next(records, None) if loop.jump[i] else None
+        if jump is None:
+            ax.annotate("", xy=b, xytext=a, arrowprops=style | {"ls": ":" if loop.jump[i] else "-"})
+            continue
+        zj = jump.z / L
+        ax.annotate("", xy=(zj, jump.tension_before), xytext=a, arrowprops=style)
+        ax.annotate("", xy=(zj, jump.tension_after), xytext=(zj, jump.tension_before), arrowprops=style | {"ls": ":"})
+        ax.annotate("", xy=b, xytext=(zj, jump.tension_after), arrowprops=style)
+
+
 def force_extension_axes(branch: Branch, ax: Any = None, *, loop: Quasistatic | None = None) -> Any:
     """Tension against z/L (or torque against rotation) of ``branch``; returns the Axes (module docstring)."""
     if ax is None:
         ax = _new_figure(TWO_COL / 2, 2.8).add_subplot()
     t = branch.table
     rotation = branch.parameter == "rotation"
-    L = float(np.nanmax(t["z"]))
-    first = [i for i, m in enumerate(t["mode"]) if m == 0]
-    if first:  # the straight rod sits at z = L for every tension
-        L = float(t["z"][first[0]])
+    L = _length(branch)
+    first = [i for i, m in enumerate(t["mode"]) if m == 0 and t["max_curvature"][i] == 0]  # the straight rod
     x = np.asarray(t["rotation"]) if rotation else np.asarray(t["z"]) / L
     y = np.asarray(t["torque"] if rotation else t["tension"])
     idx = np.asarray(t["index_displacement"])
     modes = np.asarray(t["mode"])
-    seen: set[int] = set()
+    straight = np.zeros(modes.size, dtype=bool)
+    straight[first] = True
+    seen: set[tuple[int, bool]] = set()
     for j in np.unique(modes[np.isfinite(modes)]).astype(int):
-        rows = np.flatnonzero(modes == j)
-        ok = rows[np.isfinite(y[rows])]
-        if ok.size == 0:
-            continue
-        stable = (idx[ok] == 0) if j else (np.asarray(t["index_force"])[ok] == 0)
-        for a, b in _runs(stable):
-            seg = ok[a:b]
-            ax.plot(x[seg], y[seg], color=_mode_color(j), lw=1.3, ls="-" if stable[a] else "--")
-        seen.add(j)
+        for is_straight in (True, False):
+            rows = np.flatnonzero((modes == j) & (straight == is_straight))
+            ok = rows[np.isfinite(y[rows])]
+            if ok.size == 0:
+                continue
+            stable = (np.asarray(t["index_force"])[ok] == 0) if is_straight else (idx[ok] == 0)
+            for a, b in _runs(stable):
+                seg = ok[a:b]
+                ax.plot(x[seg], y[seg], color=_mode_color(j, is_straight), lw=1.3, ls="-" if stable[a] else "--")
+            seen.add((j, is_straight))
     for sp in branch.special_points:
         if sp.kind == "end" or not np.isfinite(y[sp.index]):
             continue
         mk = "x" if sp.kind == "fold" else "o"
         ax.plot([x[sp.index]], [y[sp.index]], mk, color="k", ms=4, mfc="none" if mk == "o" else "k")
     if loop is not None and not rotation:
-        lx, ly = np.asarray(loop.z) / L, np.asarray(loop.tension)
-        for i in range(1, lx.size):
-            ax.annotate("", xy=(lx[i], ly[i]), xytext=(lx[i - 1], ly[i - 1]),
-                        arrowprops={"arrowstyle": "->", "color": "k", "lw": 0.8,
-                                    "ls": ":" if loop.jump[i] else "-"})
+        _loop_arrows(ax, loop, L)
     if not rotation and first:  # keep the diagram readable: up to a little above the straight rows
         top = float(np.nanmax(y[first]))
         lo = float(np.nanmin(y[np.isfinite(y)]))
         ax.set_ylim(min(0.0, lo), 1.25 * top)
     ax.set_xlabel("rotation n (turns)" if rotation else "end distance z/L")
     ax.set_ylabel("axial torque M3" if rotation else "tension T")
+    if loop is not None and loop.rotation:
+        ax.set_title(f"end rotation n = {loop.rotation:g} turns held", fontsize=7)
     from matplotlib.lines import Line2D
 
-    handles = [Line2D([], [], color=_mode_color(j), lw=1.3,
-                      label="straight" if j == 0 else f"{j} perversion" + ("s" if j > 1 else "")) for j in sorted(seen)]
+    handles = [Line2D([], [], color=_mode_color(j, st), lw=1.3,
+                      label="straight" if st else f"{j} perversion" + ("" if j == 1 else "s"))
+               for j, st in sorted(seen, key=lambda k: (k[0], not k[1]))]
     handles.append(Line2D([], [], color="0.5", lw=1.3, ls="--", label="unstable"))
     ax.legend(handles=handles, fontsize=6, frameon=False)
     return ax
@@ -106,7 +141,7 @@ def turns_axes(branch: Branch, ax: Any = None) -> Any:
     if ax is None:
         ax = _new_figure(TWO_COL / 2, 2.8).add_subplot()
     t = branch.table
-    L = float(np.nanmax(t["z"]))
+    L = _length(branch)
     for j in sorted({int(m) for m in t["mode"] if np.isfinite(m) and m > 0}):
         rows = [i for i in np.flatnonzero(np.asarray(t["mode"]) == j) if branch.status[i].ok]
         pts = [(t["z"][i] / L, seg) for i in rows[:: max(1, len(rows) // 30)] for seg in branch[int(i)].helix_turns]

@@ -11,20 +11,22 @@
 * :func:`critical_tensions` (:mod:`.linear`): where the straight clamped rod bifurcates.
 * :func:`stability` (:mod:`.stability`): the index of the second variation under displacement and
   under force control; :func:`force_extension` (:mod:`.branches`): the branches from the straight
-  state with their stability; :func:`quasistatic` (:mod:`.quasistatic`): loading and unloading
-  with jumps at folds.
+  state with their stability, :func:`branches_through` the branches through given states;
+  :func:`quasistatic` (:mod:`.quasistatic`): loading and unloading with jumps at folds and branch
+  points (:class:`Jump`), landing where :func:`descend` (a descent of the discretised energy from
+  the perturbed state, :class:`Descent`) takes it.
 """
 
 from __future__ import annotations
 
-from .branches import force_extension
+from .branches import branches_through, force_extension
 from .equations import ClampedEquations, default_mesh
 from .linear import CriticalTension, critical_tensions, threshold_tension
 from .problem import ClampedRod
-from .quasistatic import Quasistatic, quasistatic
+from .quasistatic import Jump, Quasistatic, quasistatic, state_from_frames
 from .solution import ClampedDiagnostics, ClampedSolution
 from .solve import branch_from_straight, solve_clamped
-from .stability import Stability, stability
+from .stability import Descent, Stability, descend, stability
 
 __all__ = [
     "ClampedRod",
@@ -42,4 +44,9 @@ __all__ = [
     "Quasistatic",
     "stability",
     "Stability",
+    "branches_through",
+    "Jump",
+    "state_from_frames",
+    "descend",
+    "Descent",
 ]

@@ -15,7 +15,8 @@ column "mode" is 0 for the straight state (a few tensions around the critical on
 for the branch from the j-th bifurcation; its special points are the bifurcations
 ("branch_point" at the first point of each piece, test_value the critical tension of the linear
 problem), the folds and secondary branch points palc located on the way ("fold", "branch_point") and the end of each piece ("end": test_value 0 where it ended at the first self-contact,
-with table["contact"] = 1 at that point; NaN where it reached z_min or the rotation bound).  A point
+with table["contact"] = 1 at that point; the tension bound ``tension_max`` where it ended at its
+first point above it, a loop tightening in tension; NaN where it reached z_min or the rotation bound).  A point
 where Newton's method failed keeps its Status and reason and NaN in the table; the piece ends there
 and the next one starts.
 """
@@ -36,7 +37,7 @@ if TYPE_CHECKING:
     from ..continuation import Branch, PALCSettings, SpecialPoint
     from .solution import ClampedSolution
 
-__all__ = ["force_extension", "BRANCH_COLUMNS", "point_quantities"]
+__all__ = ["force_extension", "branches_through", "BRANCH_COLUMNS", "point_quantities"]
 
 #: the columns of the branch table besides the parameter and palc's own (ds, residual, iterations)
 BRANCH_COLUMNS = ("z", "tension", "rotation", "torque", "energy", "perversions", "max_curvature",
@@ -85,6 +86,10 @@ def _apart(sol: ClampedSolution) -> bool:
     pairs = cKDTree(x).query_pairs(r, output_type="ndarray")
     return not bool(np.any(np.abs(s[pairs[:, 1]] - s[pairs[:, 0]]) >= sep)) if pairs.size else True
 
+
+#: the default tension bound of a piece in z, in units of K^2/Gamma (where the straight rod of
+#: infinite length loses its stability, section 4): a branch above it is a loop tightening in tension
+TIGHT_LOOP = 4.0
 
 #: points per palc run along a piece in z: a piece is followed run after run, so that it ends at
 #: its first contact without continuing past it
@@ -166,7 +171,8 @@ def _rotation_branch(problem: ClampedRod, mode: int, z: float, rotation_max: flo
 def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (1, 2, 3), control: str = "z",
                     z_min: float = 0.2, z: float | None = None, rotation_max: float = 1.0,
                     diameter: float | None = None, stability: bool = True, straight_points: int = 9,
-                    max_points: int = 400, settings: PALCSettings | None = None) -> Branch:
+                    max_points: int = 400, settings: PALCSettings | None = None,
+                    tension_max: float | None = None) -> Branch:
     """The force-extension diagram of the clamped rod ``problem`` as one
     :class:`~tendril.continuation.Branch` (module docstring).
 
@@ -177,7 +183,11 @@ def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (
     self-intersection of the centerline), ``stability`` (compute the indices), ``straight_points``
     (rows of the straight state; 0: none), ``max_points`` (per piece; palc's ``MAX_STEPS`` ends a
     piece that reaches it, recorded as the branch's stop), ``settings`` (palc's; default ds = 0.05,
-    ds_max = max(0.5, L/50), tol = 1e-10)."""
+    ds_max = max(0.5, L/50), tol = 1e-10), ``tension_max`` (a piece in z ends, regularly, at its
+    first point above this tension; default ``TIGHT_LOOP`` K^2/Gamma: past a fold a branch can turn
+    into a loop that tightens under a growing tension while z creeps towards a limit, without ever
+    touching itself when ``diameter`` is None; e.g. the two-perversion piece of a 2-turn rod, which
+    otherwise spends its 400 points between z/L = 0.880 and 0.901 as T grows from 7 to 10.5)."""
     from ..continuation import Branch, PALCSettings, SpecialPoint
 
     if not isinstance(problem, ClampedRod):
@@ -201,6 +211,8 @@ def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (
         raise ParameterError(f"z = {z!r} and control = 'z' are inconsistent: z is the fixed end distance of "
                              "control = 'rotation'; use z_min for the end of a force-extension branch")
     straight_points = check_int("straight_points", straight_points, lo=0, hi=10_000)
+    T_top = TIGHT_LOOP * problem.rod.K**2 / problem.rod.Gamma if tension_max is None else \
+        check_real("tension_max", tension_max, lo=0.0, why=" (an axial force, > 0)")
     max_points = check_int("max_points", max_points, lo=2, hi=1_000_000)
 
     rows: list[dict[str, float]] = []
@@ -235,6 +247,7 @@ def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (
             chunks = iter([(*_rotation_branch(problem, j, z, rotation_max, settings, max_points), 0)])
         start = len(rows)
         contact_at = None
+        tight = False
         piece_stop = Status.SUCCESS
         for br, eq, skip in chunks:
             piece_stop = br.stop
@@ -257,14 +270,15 @@ def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (
                 reasons.append(br.reasons[i])
                 states.append(u if u is not None else np.full(size or 1, np.nan))
                 size = size or (u.size if u is not None else None)
-                if ok and q["contact"] == 1.0:
+                if ok and (q["contact"] == 1.0 or (control == "z" and q["tension"] > T_top)):
                     contact_at = i
+                    tight = q["contact"] != 1.0
                     break
             for sp in br.special_points:  # folds and secondary branch points palc located on the piece
                 if sp.kind != "end" and sp.index + base <= len(rows) - 1:
                     special.append(SpecialPoint(sp.kind, sp.index + base, sp.parameter, sp.u, sp.test_value,
                                                 sp.located))
-            if contact_at is not None:  # the piece ends at its first contact, a regular end
+            if contact_at is not None:  # the piece ends at its first contact or the tension bound: a regular end
                 piece_stop = Status.SUCCESS if piece_stop is Status.MAX_STEPS else piece_stop
                 break
         stops.append(piece_stop)
@@ -276,8 +290,8 @@ def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (
             special.insert(next((k for k, sp in enumerate(special) if sp.index >= start), len(special)),
                            SpecialPoint("branch_point", start, L, states[start], Tc, True))
         last = rows[end][param]
-        special.append(SpecialPoint("end", end, last if math.isfinite(last) else math.nan, states[end],
-                                    0.0 if contact_at is not None else math.nan, True))
+        why = math.nan if contact_at is None else T_top if tight else 0.0
+        special.append(SpecialPoint("end", end, last if math.isfinite(last) else math.nan, states[end], why, True))
 
     width = max(s.size for s in states)
     S = np.array([np.pad(s, (0, width - s.size), constant_values=np.nan) for s in states])
@@ -296,3 +310,104 @@ def force_extension(problem: ClampedRod, *, perversions: int | Sequence[int] = (
         if stop.ok and not piece_stop.ok:
             stop = piece_stop
     return Branch(param, table, status, reasons, special, member, stop=stop, states=S)
+
+
+def branches_through(problem: ClampedRod, states: Sequence[ClampedSolution], *, z_min: float, z_max: float,
+                     diameter: float | None = None, max_points: int = 200, ds_max: float = 0.15) -> Branch:
+    """The branches under displacement control through each of the equilibria ``states`` (all with
+    one end rotation n, held fixed; e.g. the start and the landing states of a
+    :func:`~tendril.finite.quasistatic` loop at n != 0, whose branches do not come from the straight
+    rod), followed by palc in z both ways from each state, through folds, to z_min L and z_max L
+    (fractions, 0 < z_min < z_max <= 1), the first self-contact or ``max_points`` points a side, as
+    one :class:`~tendril.continuation.Branch` with the columns of :func:`force_extension`.  A piece
+    runs from its z_min end to its z_max end; its "mode" is the perversion count of the state it
+    was started from; a state on a piece followed already starts none (a branch through two of the
+    states is drawn once, the pieces of connected branches may overlap).  Special points: the folds and branch points palc located and an "end" at the last
+    point of each piece (test_value 0 at a contact).  ``ds_max`` bounds palc's step (large
+    steps can cross a sharp fold onto its other half)."""
+    from ..continuation import Branch, PALCSettings, SpecialPoint, palc
+    from .equations import ClampedEquations
+
+    if not isinstance(problem, ClampedRod):
+        raise ParameterError(f"problem = {problem!r} is not a ClampedRod")
+    if not states:
+        raise ParameterError("states is empty; give at least one ClampedSolution to follow")
+    zlo = check_real("z_min", z_min, lo=0.0, hi=1.0, why=" (a fraction of L, 0 < z_min < z_max)")
+    zhi = check_real("z_max", z_max, lo=zlo, hi=1.0, hi_closed=True, why=f" (a fraction of L, z_min = {zlo:g} < "
+                     "z_max <= 1)")
+    rot = float(states[0].rotation)
+    if any(not math.isclose(s.rotation, rot, abs_tol=1e-12) or s.problem != problem for s in states):
+        raise ParameterError("states must all be solutions of this problem with the same end rotation")
+    max_points = check_int("max_points", max_points, lo=2, hi=1_000_000)
+    eq = ClampedEquations(problem, "z", rotation=rot)
+    L = problem.L
+    rows: list[dict[str, float]] = []
+    members: list[Any] = []
+    status: list[Status] = []
+    special: list[SpecialPoint] = []
+    pieces: list[tuple[int, int]] = []  # (first row, last row + 1) of each piece
+    for sol in states:
+        if any(_on_rows(rows[a:b], sol) for a, b in pieces):
+            continue  # on a piece followed already
+        u0 = eq.pack(sol.state)
+        piece: list[tuple[list[Any], Branch]] = []
+        for sense in (-1, 1):
+            st = PALCSettings(ds=0.05, ds_max=ds_max, tol=1e-10, max_steps=max_points, p_min=zlo * L, p_max=zhi * L)
+            br = palc(eq.problem_for_continuation(), u0, float(sol.z), settings=st, direction=sense, throw=False)
+            piece.append((_side_rows(eq, br, diameter), br))
+        (down, bd), (up, bu) = piece
+        order = [(r, bd, len(down) - 1 - k) for k, r in enumerate(reversed(down))] + \
+            [(r, bu, k) for k, r in enumerate(up) if k > 0]
+        for r, br, k in order:
+            q, mem, stt = r
+            q["mode"] = float(sol.perversions)
+            rows.append(q)
+            members.append(mem)
+            status.append(stt)
+            for sp in br.special_points:
+                if sp.kind != "end" and sp.index == k and (br is bu or k > 0):
+                    special.append(SpecialPoint(sp.kind, len(rows) - 1, sp.parameter, sp.u, sp.test_value,
+                                                sp.located))
+        end = len(rows) - 1
+        pieces.append((end + 1 - len(order), end + 1))
+        special.append(SpecialPoint("end", end, rows[end]["z"], np.asarray(members[end][1]) if members[end] else
+                                    np.zeros(1), 0.0 if rows[end]["contact"] == 1.0 else math.nan, True))
+    table: dict[str, list[float]] = {k: [r[k] for r in rows] for k in BRANCH_COLUMNS}
+    table["ds"] = [0.0] * len(rows)
+
+    def member(k: int) -> ClampedSolution | None:
+        m = members[k]
+        return None if m is None else m[0].unpack(m[1], m[2])
+
+    stop = next((s for s in status if not s.ok), Status.SUCCESS)
+    return Branch("z", table, status, [""] * len(rows), special, member, stop=stop)
+
+
+def _on_rows(rows: list[dict[str, float]], sol: ClampedSolution) -> bool:
+    """True where ``sol`` lies on the piece ``rows``: between two consecutive points that bracket
+    its z, the tension and the energy interpolated linearly within 1e-3 (1 + |value|) of its own
+    (two branches crossing in the (z, T) plane differ in energy there)."""
+    for a, b in zip(rows[:-1], rows[1:], strict=True):
+        if not min(a["z"], b["z"]) <= sol.z <= max(a["z"], b["z"]) or a["z"] == b["z"]:
+            continue
+        w = (sol.z - a["z"]) / (b["z"] - a["z"])
+        if all(abs(a[k] + w * (b[k] - a[k]) - v) <= 1e-3 * (1.0 + abs(v))
+               for k, v in (("tension", sol.tension), ("energy", sol.energy))):
+            return True
+    return False
+
+
+def _side_rows(eq: Any, br: Branch, diameter: float | None) -> list[tuple[dict[str, float], Any, Status]]:
+    """(row, member, status) of the points of one palc run, up to its first contact or failure."""
+    out: list[tuple[dict[str, float], Any, Status]] = []
+    for i in range(len(br)):
+        if not br.status[i].ok or br.states is None:
+            q = {k: math.nan for k in BRANCH_COLUMNS}
+            out.append((q, None, br.status[i]))
+            break
+        u, p = np.asarray(br.states[i]), float(br.values[i])
+        q = point_quantities(eq.unpack(u, p), diameter=diameter)
+        out.append((q, (eq, u, p), Status.SUCCESS))
+        if q["contact"] == 1.0:
+            break
+    return out

@@ -138,7 +138,7 @@ class ClampedEquations:
         self._shooter = GaussShooting(self.system, self.s, self.first)
         self.size = 13 * self.first.size
         self._bc_cache: tuple[float, ClampedEnds] | None = None
-        self._last: tuple[bytes, tuple[NDArray, NDArray, NDArray]] | None = None
+        self._last: tuple[bytes, bool, tuple[NDArray, NDArray, NDArray]] | None = None
         self._pat: tuple[NDArray, NDArray] | None = None
 
     # -- the equations ---------------------------------------------------------------------------
@@ -150,22 +150,28 @@ class ClampedEquations:
             self._bc_cache = (float(p), ClampedEnds(self.control, **kw))
         return self._bc_cache[1]
 
-    def _shoot(self, u: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    def _shoot(self, u: NDArray, derivatives: bool = True) -> tuple[NDArray, NDArray, NDArray]:
+        """(mesh values, segment ends, segment derivatives) at u, from the last shoot when it was at
+        the same u (and had the derivatives, if they are asked for); without ``derivatives`` the
+        shoot without the linearisation of the stages (derivatives NaN).  The corrector asks for the
+        residual first and for the Jacobian at the same u after it: that second shoot starts from
+        converged stages and only linearises them, and at the last iterate (whose tangent comes from
+        the corrector's factored matrix, :mod:`tendril.continuation.palc`) it is not needed."""
         key = np.asarray(u, dtype=float).tobytes()
-        if self._last is None or self._last[0] != key:
+        if self._last is None or self._last[0] != key or (derivatives and not self._last[1]):
             try:
-                out = self._shooter.shoot(np.asarray(u, dtype=float))
+                out = self._shooter.shoot(np.asarray(u, dtype=float), derivatives=derivatives)
             except ConvergenceError:  # a stage solve failed: NaN, which the corrector takes as divergence
                 n, N, M = 13, self.s.size - 1, self.first.size - 1
                 out = (np.full((N + 1, n), np.nan), np.full((M, n), np.nan), np.full((M, n, n), np.nan))
-            self._last = (key, out)
-        return self._last[1]
+            self._last = (key, derivatives, out)
+        return self._last[2]
 
     def residual(self, u: NDArray, p: float) -> NDArray:
         """F(u, p): left conditions (7), shooting defects (13 M), right conditions (6); NaN where the
         Gauss stage equations of a segment cannot be solved from u (a step too far)."""
         nodes = np.asarray(u, dtype=float).reshape(-1, 13)
-        _, ends, _ = self._shoot(u)
+        _, ends, _ = self._shoot(u, derivatives=False)
         bc = self.bc(p)
         return np.concatenate([bc.left(nodes[0])[0], (ends - nodes[1:]).ravel(), bc.right(nodes[-1])[0]])
 
@@ -237,7 +243,7 @@ class ClampedEquations:
 
     def mesh_values(self, u: NDArray) -> NDArray:
         """The state at every mesh point (N + 1, 13), integrated from the nodes."""
-        return self._shoot(u)[0].copy()
+        return self._shoot(u, derivatives=False)[0].copy()
 
     def value_of(self, u: NDArray, control: str) -> float:
         """The value of ``control`` ("z": x3(L), "tension": n3(L), "rotation": the parameter given)

@@ -28,6 +28,12 @@ differences of the segment energies (each segment sees two nodes).
 
 At the straight state under displacement control (z = L) the straight rod is the only admissible
 shape (inextensible): the index is 0 there by definition, and dx3(L)/dtheta vanishes.
+
+The same discretisation carries the jump of a quasi-static path at a fold
+(:func:`tendril.finite.quasistatic`): :func:`unstable_direction` (the lowest eigenpair of the
+second variation on the admissible directions) and :func:`descend`, a damped Newton method on E
+subject to x(L) = (0, 0, z) that accepts only energy-decreasing steps and ends at a discrete
+equilibrium of index 0 (:class:`Descent`).
 """
 
 from __future__ import annotations
@@ -40,14 +46,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._frozen import immutable
-from .._validate import ParameterError, check_int
+from .._validate import ConvergenceError, ParameterError, Status, check_int, check_real
 from ..model.rod import Rod
 
 if TYPE_CHECKING:
     from .solution import ClampedSolution
 
 __all__ = ["Stability", "stability", "stability_of_frames", "constrained_hessian", "segment_energies",
-           "end_position", "SEGMENTS_PER_TURN"]
+           "end_position", "SEGMENTS_PER_TURN", "Descent", "descend", "discrete_energy", "unstable_direction"]
 
 #: default resolution of the discretised energy
 SEGMENTS_PER_TURN = 32
@@ -176,6 +182,7 @@ class _Discrete:
     multiplier: NDArray
     gradient_residual: float
     straight: bool
+    gradient: NDArray  # (3 n,) dE/dtheta of the interior nodes
 
     def dense(self) -> NDArray:
         n = self.H_blocks.shape[0]
@@ -226,7 +233,7 @@ def _discretise(frames: NDArray, length: float, rod: Rod) -> _Discrete:
     straight = bool(np.max(np.abs(frames[:, :, 2] - np.array([0.0, 0.0, 1.0]))) < 1e-9)
     if straight:  # lambda1,2 = 0 and lambda3 = T cannot be read from a vanishing gradient row
         lam = np.array([lam[0], lam[1], np.nan])
-    return _Discrete(Hd, Ho, G, lam, res, straight)
+    return _Discrete(Hd, Ho, G, lam, res, straight, gvec)
 
 
 def _with_multiplier(disc: _Discrete, lam: NDArray, h: float, d3: NDArray) -> tuple[NDArray, NDArray]:
@@ -248,7 +255,7 @@ def _lagrangian(frames: NDArray, length: float, rod: Rod, tension: float | None)
                              "cannot be read from the energy gradient); pass tension=T")
     h = length / (frames.shape[0] - 1)
     Hd, Ho = _with_multiplier(disc, lam, h, frames[1:-1, :, 2])
-    return _Discrete(Hd, Ho, disc.G, lam, disc.gradient_residual, disc.straight), lam, disc.G
+    return _Discrete(Hd, Ho, disc.G, lam, disc.gradient_residual, disc.straight, disc.gradient), lam, disc.G
 
 
 def constrained_hessian(frames: NDArray, length: float, rod: Rod, control: str = "z", *,
@@ -274,16 +281,21 @@ def _index(disc: _Discrete, rows: NDArray) -> int:
     ab = disc.banded()
     w = eig_banded(ab, lower=False, eigvals_only=True, select="v", select_range=(-np.inf, 0.0))
     neg_H = int(w.size)
+    X = solve_banded((5, 5), _full_band(ab), rows.T)
+    S = rows @ X
+    neg_S = int(np.sum(np.linalg.eigvalsh(0.5 * (S + S.T)) < 0.0))
+    return neg_H - neg_S
+
+
+def _full_band(ab: NDArray) -> NDArray:
+    """General (5, 5) banded storage for scipy.linalg.solve_banded from the upper storage ``ab``."""
     n3 = ab.shape[1]
-    full = np.zeros((11, n3))  # general banded storage for solve_banded: (5, 5)
+    full = np.zeros((11, n3))
     for d in range(6):
         full[5 - d, d:] = ab[5 - d, d:]
         if d:
             full[5 + d, :n3 - d] = ab[5 - d, d:]
-    X = solve_banded((5, 5), full, rows.T)
-    S = rows @ X
-    neg_S = int(np.sum(np.linalg.eigvalsh(0.5 * (S + S.T)) < 0.0))
-    return neg_H - neg_S
+    return full
 
 
 def stability_of_frames(frames: NDArray, length: float, rod: Rod, *, tension: float | None = None) -> Stability:
@@ -309,3 +321,153 @@ def stability(solution: ClampedSolution, *, segments: int | None = None) -> Stab
     N = default_segments(solution) if segments is None else check_int("segments", segments, lo=4, hi=100_000)
     s = np.linspace(0.0, solution.problem.L, N + 1)
     return stability_of_frames(solution.frame(s), solution.problem.L, solution.rod, tension=solution.tension)
+
+
+# -- descent of the discretised energy (the jump at a fold, issue 9 item 4) -------------------------
+@immutable
+@dataclass(frozen=True)
+class Descent:
+    """The end of :func:`descend`: a stable equilibrium of the discretised energy under
+    displacement control.  ``frames`` at the nodes (N + 1, 3, 3), ``multiplier`` (the end force n
+    from the Lagrange multipliers, dE/dx(L)), ``energies`` (the start and every accepted step:
+    strictly decreasing), ``gradient_residual`` (|grad E - G^T lambda| / scale at the end, as
+    :attr:`Stability.gradient_residual`), ``index`` (0: stable), ``iterations`` (Newton steps
+    tried) and ``escapes`` (times a saddle was left along its unstable eigenvector)."""
+
+    frames: NDArray
+    multiplier: NDArray
+    energies: tuple[float, ...]
+    gradient_residual: float
+    index: int
+    iterations: int
+    escapes: int
+
+    @property
+    def energy(self) -> float:
+        return self.energies[-1]
+
+
+def discrete_energy(frames: NDArray, length: float, rod: Rod) -> float:
+    """E = sum_j h e(kappa_j), the discretised energy (module docstring) of the node frames."""
+    h = length / (frames.shape[0] - 1)
+    return float(np.sum(segment_energies(frames, h, rod)))
+
+
+def _rotated(frames: NDArray, theta: NDArray) -> NDArray:
+    """exp([theta_j]) D_j at the interior nodes (``theta`` of shape (N - 1, 3) or flat)."""
+    out = frames.copy()
+    out[1:-1] = _expm(np.asarray(theta).reshape(-1, 3)) @ frames[1:-1]
+    return out
+
+
+def _constraint_rows(frames: NDArray, h: float) -> NDArray:
+    """G = dx(L)/dtheta (3, 3 (N - 1)): -h [d3_j]x for each interior node."""
+    return (-h * _hat(frames[1:-1, :, 2])).transpose(1, 0, 2).reshape(3, -1)
+
+
+def _restore(frames: NDArray, h: float, target: NDArray, *, max_iter: int = 30) -> NDArray:
+    """The frames moved back onto x(L) = ``target`` by minimum-norm Gauss-Newton steps in the node
+    rotations (quadratic convergence; the clamps fix the end nodes)."""
+    tol = 1e-13 * max(1.0, float(np.max(np.abs(target))))
+    for _ in range(max_iter):
+        c = end_position(frames, h) - target
+        if float(np.max(np.abs(c))) <= tol:
+            return frames
+        G = _constraint_rows(frames, h)
+        frames = _rotated(frames, -G.T @ np.linalg.solve(G @ G.T, c))
+    raise ConvergenceError(f"descent: the end position could not be restored to {target} (residual "
+                           f"{float(np.max(np.abs(c))):.3g}); the perturbation is too large", Status.DIVERGED)
+
+
+def _newton_direction(frames: NDArray, length: float, rod: Rod, mu: float
+                      ) -> tuple[NDArray, int, NDArray, float]:
+    """The step of the shifted Newton model at a state on the constraint: minimise
+    g.d + d.(H + mu I).d / 2 subject to G d = 0 (H the Lagrangian Hessian), by the bordered
+    banded solve; with the index of H + mu I on the null space of G (Haynsworth, as :func:`_index`),
+    the multiplier and the gradient residual."""
+    from scipy.linalg import eig_banded, solve_banded
+
+    disc, lam, G = _lagrangian(frames, length, rod, None)
+    ab = disc.banded()
+    ab[5] += mu
+    neg_A = int(eig_banded(ab, lower=False, eigvals_only=True, select="v", select_range=(-np.inf, 0.0)).size)
+    Y = solve_banded((5, 5), _full_band(ab), np.column_stack([disc.gradient, G.T]))
+    y, X = Y[:, 0], Y[:, 1:]
+    S = G @ X
+    index = neg_A - int(np.sum(np.linalg.eigvalsh(0.5 * (S + S.T)) < 0.0))
+    d = -y + X @ np.linalg.solve(S, G @ y)
+    return d, index, lam, disc.gradient_residual
+
+
+def unstable_direction(frames: NDArray, length: float, rod: Rod) -> tuple[float, NDArray]:
+    """(lowest eigenvalue, its eigenvector as node rotations (N - 1, 3)) of the second variation
+    under displacement control (:func:`constrained_hessian`): the direction along which an
+    unstable equilibrium loses energy fastest."""
+    Hc, Z, _ = constrained_hessian(frames, length, rod, "z")
+    w, V = np.linalg.eigh(Hc)
+    return float(w[0]), (Z @ V[:, 0]).reshape(-1, 3)
+
+
+def _kick(frames: NDArray, length: float, rod: Rod, direction: NDArray, amplitude: float,
+          target: NDArray) -> NDArray:
+    """The frames rotated by +- ``amplitude`` direction / max |direction| and restored to the
+    constraint: the side of lower energy."""
+    h = length / (frames.shape[0] - 1)
+    v = np.asarray(direction, dtype=float).reshape(-1, 3)
+    v = v / max(float(np.max(np.linalg.norm(v, axis=1))), 1e-300)
+    sides = [_restore(_rotated(frames, sg * amplitude * v), h, target) for sg in (1.0, -1.0)]
+    return min(sides, key=lambda f: discrete_energy(f, length, rod))
+
+
+def descend(frames: NDArray, length: float, rod: Rod, *, z: float | None = None, direction: NDArray | None = None,
+            amplitude: float = 0.1, tol: float = 1e-7, max_iter: int = 300, max_step: float = 0.3) -> Descent:
+    """Descend the discretised energy E (module docstring) from the node ``frames`` under
+    displacement control, x(L) = (0, 0, ``z``) (default: the end position of ``frames``), to a
+    stable equilibrium: a damped Newton method that only accepts energy-decreasing steps.
+
+    The state is first rotated along ``direction`` (node rotations (N - 1, 3), e.g. the unstable
+    eigenvector of :func:`unstable_direction` just past a fold) by ``amplitude`` radians at its
+    largest, on the side of lower energy, and moved onto the constraint (:func:`_restore`).  Each
+    step minimises the quadratic model with the Lagrangian Hessian shifted by mu I on the
+    admissible directions (mu raised until the shifted second variation has index 0, so the step
+    descends), its largest node rotation limited to ``max_step``; a step is taken only if E
+    decreases, else mu grows.  Where the gradient residual is below ``tol`` at a saddle (index > 0)
+    the state is kicked along its unstable eigenvector and the descent goes on.  Raises
+    :class:`ConvergenceError` after ``max_iter`` steps."""
+    frames = np.array(frames, dtype=float)
+    if frames.ndim != 3 or frames.shape[1:] != (3, 3) or frames.shape[0] < 4:
+        raise ParameterError(f"frames has shape {frames.shape}; valid: (N + 1, 3, 3) with N >= 3")
+    h = length / (frames.shape[0] - 1)
+    end = end_position(frames, h)
+    target = np.array([0.0, 0.0, end[2] if z is None else check_real("z", z, lo=0.0, hi=length, hi_closed=True)])
+    if direction is not None:
+        frames = _kick(frames, length, rod, direction, amplitude, target)
+    else:
+        frames = _restore(frames, h, target)
+    energies = [discrete_energy(frames, length, rod)]
+    mu, escapes = 0.0, 0
+    mu_floor = 1e-6 * float(np.max(np.abs(_lagrangian(frames, length, rod, None)[0].H_blocks)))
+    for it in range(1, max_iter + 1):
+        d, index, lam, res = _newton_direction(frames, length, rod, mu)
+        if index > 0 and mu == 0.0 and res <= tol:  # an equilibrium, a saddle: leave it downhill
+            frames = _kick(frames, length, rod, unstable_direction(frames, length, rod)[1], amplitude, target)
+            energies.append(discrete_energy(frames, length, rod))
+            escapes += 1
+            continue
+        if index > 0:  # the model is not convex on the admissible directions: shift it
+            mu = max(2.0 * mu, mu_floor)
+            continue
+        if res <= tol and mu == 0.0:
+            return Descent(frames, lam, tuple(energies), res, 0, it, escapes)
+        big = float(np.max(np.linalg.norm(d.reshape(-1, 3), axis=1)))
+        trial = _restore(_rotated(frames, d * min(1.0, max_step / max(big, 1e-300))), h, target)
+        E = discrete_energy(trial, length, rod)
+        if E < energies[-1]:
+            frames = trial
+            energies.append(E)
+            mu = 0.0 if mu <= mu_floor else mu / 4.0
+        else:
+            mu = max(4.0 * mu, mu_floor)
+    raise ConvergenceError(f"descent: no stable equilibrium within {max_iter} steps (gradient residual {res:.3g}, "
+                           f"energy {energies[-1]:.10g}); raise max_iter", Status.MAX_ITERATIONS)
+

@@ -258,11 +258,16 @@ class GaussShooting:
     states at the nodes s[first[k]] (first[0] = 0, first[-1] = N), and each segment between nodes is
     integrated by the Gauss steps of the mesh (the same discrete solution as
     :func:`solve_collocation` on that mesh).  Keeps the stages of the last call as the start of the
-    next one.  :meth:`shoot` returns (mesh values (N+1, n), segment ends (M, n), segment derivatives
-    (M, n, n)), or raises :class:`ConvergenceError` when a stage solve fails."""
+    next one (for the clamped rod with their sensitivities, a first-order predictor:
+    :func:`tendril.numerics.kernels.gauss_shoot_clamped`).  :meth:`shoot` returns (mesh values
+    (N+1, n), segment ends (M, n), segment derivatives (M, n, n)), or raises
+    :class:`ConvergenceError` when a stage solve fails."""
 
     STAGE_TOL = 1e-13
     STAGE_ITER = 12
+    #: the clamped rod's stage residual (relative to max(1, |K|)) below which the sensitivities are
+    #: taken: the step derivatives are exact to about this
+    SENSITIVITY_TOL = 1e-10
 
     def __init__(self, system: ClampedSystem | KirchhoffSystem, s: NDArray, first: NDArray) -> None:
         self.system = system
@@ -270,30 +275,70 @@ class GaussShooting:
         self.hs = np.diff(self.s)
         self.first = np.asarray(first, dtype=np.int64)
         n, N = system.dimension, self.hs.size
-        self.Kst = np.zeros((N, kn.GAUSS_C.size, n))
+        m = kn.GAUSS_C.size
+        self.Kst = np.zeros((N, m, n))
+        self._clamped = getattr(system, "kernel", kn.KIRCHHOFF) == kn.CLAMPED
+        if self._clamped:  # the sensitivities and mesh values of the last call (the predictor), and
+            # the factored stage matrices of the last linearisation of each interval
+            self._Sst = np.zeros((N, n * m, n))
+            self._Yst = np.zeros((N + 1, n))
+            self._Fw, self._Fq = np.zeros((N, 6 * m, 6 * m)), np.zeros((N, 4 * m, 4 * m))
+            self._Pw, self._Pq = np.zeros((N, 6 * m), dtype=np.int64), np.zeros((N, 4 * m), dtype=np.int64)
+            self._Cqw, self._Cxq = np.zeros((N, m, 4, 6)), np.zeros((N, m, 3, 4))
+        self._kept = False
         self._fresh = True
 
-    def shoot(self, nodes: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        sysm, n, N, M = self.system, self.system.dimension, self.hs.size, self.first.size - 1
-        nodes = np.ascontiguousarray(nodes, dtype=float).reshape(M + 1, n)
-        Y, ends, Gs = np.empty((N + 1, n)), np.empty((M, n)), np.empty((M, n, n))
-        if self._fresh:  # stages from the node states: K = g(X(node)) on its segment
-            for k in range(M):
-                self.Kst[self.first[k]:self.first[k + 1]] = sysm.rhs(nodes[k])[0]
-            self._fresh = False
-        kind = getattr(sysm, "kernel", kn.KIRCHHOFF)
+    def _start(self, nodes: NDArray) -> None:
+        """Stages from the node states: K = g(X(node)) on its segment (and no sensitivities)."""
+        for k in range(self.first.size - 1):
+            self.Kst[self.first[k]:self.first[k + 1]] = self.system.rhs(nodes[k])[0]
+        if self._clamped:
+            self._Sst[:] = 0.0
+        self._kept = False
+
+    def _kernel(self, nodes: NDArray, warm: bool, derivatives: bool, Y: NDArray, ends: NDArray, Gs: NDArray
+                ) -> tuple[float, str]:
+        sysm = self.system
         try:
-            worst = kn.gauss_shoot(kind, nodes, self.first, self.hs, self.Kst, sysm.reference, sysm.params,
-                                   kn.GAUSS_A, kn.GAUSS_B, self.STAGE_TOL, self.STAGE_ITER, Y, ends, Gs)
+            if self._clamped:
+                worst = kn.gauss_shoot_clamped(nodes, self.first, self.hs, self.Kst, self._Sst, self._Yst, warm,
+                                               derivatives, self._kept, self._Fw, self._Fq, self._Pw, self._Pq,
+                                               self._Cqw, self._Cxq, sysm.reference, sysm.params, kn.GAUSS_A,
+                                               kn.GAUSS_B, self.STAGE_TOL, self.SENSITIVITY_TOL, self.STAGE_ITER, Y,
+                                               ends, Gs)
+            else:
+                worst = kn.gauss_shoot(kn.KIRCHHOFF, nodes, self.first, self.hs, self.Kst, sysm.reference,
+                                       sysm.params, kn.GAUSS_A, kn.GAUSS_B, self.STAGE_TOL, self.STAGE_ITER, Y, ends,
+                                       Gs)
         except NUMERICAL_ERRORS as e:
-            worst, why = math.inf, f" ({type(e).__name__}: {e})"
-        else:
-            why = ""
-        if not worst <= 1e3 * self.STAGE_TOL or not np.all(np.isfinite(ends)):
+            return math.inf, f" ({type(e).__name__}: {e})"
+        return float(worst), ""
+
+    def shoot(self, nodes: NDArray, derivatives: bool = True) -> tuple[NDArray, NDArray, NDArray]:
+        """(mesh values, segment ends, segment derivatives) from the node states ``nodes``; with
+        ``derivatives`` False (the clamped rod only) the segment derivatives are not computed (NaN),
+        about a third of the work (:func:`tendril.numerics.kernels.gauss_shoot_clamped`)."""
+        n, N, M = self.system.dimension, self.hs.size, self.first.size - 1
+        derivatives = derivatives or not self._clamped
+        nodes = np.ascontiguousarray(nodes, dtype=float).reshape(M + 1, n)
+        Y, ends = np.empty((N + 1, n)), np.empty((M, n))
+        Gs = np.empty((M, n, n)) if derivatives else np.full((M, n, n), np.nan)
+        warm = not self._fresh
+        if self._fresh:
+            self._start(nodes)
+            self._fresh = False
+        worst, why = self._kernel(nodes, warm, derivatives, Y, ends, Gs)
+        ok = worst <= 1e3 * self.STAGE_TOL and bool(np.all(np.isfinite(ends)))
+        if not ok and warm:  # the predicted stages failed: once more from the node states
+            self._start(nodes)
+            worst, why = self._kernel(nodes, False, derivatives, Y, ends, Gs)
+            ok = worst <= 1e3 * self.STAGE_TOL and bool(np.all(np.isfinite(ends)))
+        if not ok:
             self._fresh = True
-            raise ConvergenceError(f"the Gauss stage equations of a shooting segment did not converge (last "
-                                   f"correction {worst:.3g}){why}; take smaller continuation steps or a finer mesh",
+            raise ConvergenceError(f"the Gauss stage equations of a shooting segment did not converge (stage "
+                                   f"error {worst:.3g}){why}; take smaller continuation steps or a finer mesh",
                                    Status.DIVERGED)
+        self._kept = self._kept or derivatives  # every interval's stage matrices are kept now
         return Y, ends, Gs
 
 

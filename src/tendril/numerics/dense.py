@@ -76,6 +76,14 @@ class Dense:
         over the nodes exactly and by the 5-point Gauss rule (exact for the degree-9 pieces)."""
         return kn.hermite_summary(self.s, self.coef, self.Y, threshold, _GAUSS_MOMENTS)
 
+    def axial_returns(self, F3p: float, u: NDArray) -> tuple[bool, bool]:
+        """For a half orbit of a perversion (nodes ascending to 0): whether F3p (-u) + int_u^0 Y2 <= 0
+        (the axial advance times T, F3p = F3 at X+) at a node in [min u, 0) or at a point of ``u``
+        <= 0 in the core on an interval where the F3 polynomial can be negative, and whether the
+        first interval is such one (:func:`tendril.numerics.kernels.axial_core_returns`)."""
+        hit, unsafe0 = kn.axial_core_returns(self.s, self.coef, float(F3p), np.ascontiguousarray(u, dtype=float))
+        return bool(hit), bool(unsafe0)
+
 
 def linear_tail(sub: Subspaces, xi: NDArray, t: NDArray) -> NDArray:
     """Qu exp(Au t) xi, shape (n, 6): the linear flow on the unstable subspace of X+."""
@@ -178,7 +186,15 @@ class HalfOrbit:
 
     def tail_integral(self) -> NDArray:
         """int_{-inf}^{s0} (X - X+) du = Qu Au^{-1} xi: the exact integral of the linear tail."""
-        return self.sub.Qu @ np.linalg.solve(self.sub.Au, self.xi)
+        return self.sub.Qu @ self.tail_moment()
+
+    def tail_moment(self) -> NDArray:
+        """Au^{-1} xi (E^u coordinates of the tail's integral), by Cramer's rule for the 2 x 2 Au
+        (anti-stable: det Au > 0, :func:`tendril.numerics.manifold.make_chart`)."""
+        (a, b), (c, d) = self.sub.Au.tolist()
+        x0, x1 = self.xi.tolist()
+        det = a * d - b * c
+        return np.array([(d * x0 - b * x1) / det, (a * x1 - c * x0) / det])
 
 
 def quintic_hermite(y0: NDArray, d0: NDArray, e0: NDArray, y1: NDArray, d1: NDArray, e1: NDArray,

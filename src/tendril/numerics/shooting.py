@@ -22,6 +22,7 @@ import math
 import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,7 +45,8 @@ from .system import NUMERICAL_ERRORS, kernel_params
 
 __all__ = ["NUMERICAL_ERRORS", "START_DISTANCE", "Subspaces", "fixed_point_subspaces", "level_set_deviation",
            "level_set_gradient", "Chart", "make_chart", "Trajectory", "integrate", "Shot", "shoot",
-           "solve_label", "find_brackets", "shoot_from_scratch", "amplification", "scan_rtol", "SCAN_RTOL"]
+           "solve_label", "find_brackets", "shoot_from_scratch", "amplification", "scan_rtol", "SCAN_RTOL",
+           "SHORT_RATE", "SCAN_STEP"]
 
 # --------------------------------------------------------------------------------------------
 # integration
@@ -125,14 +127,28 @@ class Shot:
 
 class _NodeBuffers(threading.local):
     """Per thread: the node storage of the last shots, reused while small (a shot copies out its
-    nodes), and for the last few fixed points the node count their shots needed, so that the shots
-    of a long orbit (towards T = 0, 1e5 nodes and more) are not each first run into a buffer too
-    short and repeated."""
+    nodes), and for the last few fixed points the node count their shots needed and the (rtol,
+    nodes) of their last shot, so that the shots of a long orbit (towards T = 0, 1e5 nodes and
+    more) are not each first run into a buffer too short and repeated, nor the first shot at a
+    finer tolerance (:meth:`estimate`)."""
 
     def __init__(self) -> None:
         self.S = np.empty(0)
         self.Y = np.empty((0, 6))
         self.needed: dict[int, int] = {}
+        self.last: dict[int, tuple[float, int]] = {}
+
+    def estimate(self, key: int, rtol: float) -> int:
+        """Nodes a shot at ``rtol`` from the fixed point ``key`` will need, from its last shot at the
+        same or a coarser tolerance: DOP853's steps scale like rtol^(1/8) (25 % margin); 0 if unknown."""
+        rtol_last, n = self.last.get(key, (0.0, 0))
+        return int(1.25 * n * (rtol_last / rtol) ** 0.125) + 100 if rtol <= rtol_last else 0
+
+    def remember(self, table: dict[int, Any], key: int, value: Any) -> None:
+        """``table[key] = value``, keeping the last 8 fixed points."""
+        if key not in table and len(table) >= 8:
+            table.pop(next(iter(table)))
+        table[key] = value
 
     def get(self, n: int) -> tuple[NDArray, NDArray]:
         if self.S.size >= n:
@@ -161,7 +177,8 @@ def shoot(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: float, 
     if s_max is None:
         s_max = 100.0 * math.log(1.0 / START_DISTANCE) / (0.5 * (sub.Au[0, 0] + sub.Au[1, 1]))
     buffers = _BUFFERS
-    cap = min(5_000_000, max(max_nodes, buffers.needed.get(id(sub), 0)))
+    key = id(sub)
+    cap = min(5_000_000, max(max_nodes, buffers.needed.get(key, 0), buffers.estimate(key, float(rtol))))
     p = kernel_params(rod)
     while True:
         S, Yo = buffers.get(cap)
@@ -174,45 +191,54 @@ def shoot(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: float, 
         if st != kn.EVENT_MAX_STEPS or S.size >= 5_000_000:
             break
         cap = min(5_000_000, 10 * S.size)
-        if len(buffers.needed) >= 8:
-            buffers.needed.pop(next(iter(buffers.needed)))
-        buffers.needed[id(sub)] = cap
+        buffers.remember(buffers.needed, key, cap)
+    buffers.remember(buffers.last, key, (float(rtol), int(n)))
     reason = "" if st == kn.EVENT_FOUND else _SHOT_FAILURES.get(int(st), f"kernel status {st}")
     if n == 0:
         reason = "no start point on the unstable manifold (the linear flow or the level-set correction failed)"
     return Shot(float(label), float(G), float(dG), X, int(st), S[:n].copy(), Yo[:n].copy(), reason)
 
 
-def _scan_shots(rod: Rod, sub: Subspaces, chart: Chart, labels: NDArray, *, rtol: float, crossing: int) -> list[Shot]:
-    """:func:`shoot` without the derivative from each of ``labels``, in one compiled call: the shots
-    carry the label, F2 and F3 at the crossing and the status, not the nodes.  The first is shot on
-    its own (which sizes the node storage for a long orbit); a shot that still runs out of storage,
-    or a batch that raises, is repeated one by one by :func:`shoot`."""
-    first = shoot(rod, sub, chart, float(labels[0]), rtol=rtol, crossing=crossing, derivative=False)
-    if labels.size == 1:
-        return [first]
-    labels = labels[1:]
+def _scan_shots(rod: Rod, sub: Subspaces, chart: Chart, labels: NDArray, *, rtol: float,
+                crossing: int) -> tuple[NDArray, NDArray, NDArray]:
+    """:func:`shoot` without the derivative from each of ``labels``, in one compiled call: (status,
+    F2, F3) at the crossing for each label, no nodes.  A scan over the whole circle (the last label
+    2 pi after the first: the same orbit) shoots the first once.  If the first shot of the batch runs
+    out of node storage (a long orbit towards T = 0), the batch stops there and every label is shot
+    on its own by :func:`shoot`, the first sizing the storage for the others (on such orbits a shot
+    takes milliseconds and more: the calls cost nothing); so is a shot that runs out of storage
+    later, and every label of a batch that raises."""
+    labels = np.ascontiguousarray(labels, dtype=float)
+    periodic = labels.size > 1 and abs(labels[-1] - labels[0] - 2 * math.pi) <= 1e-12 * max(1.0, abs(labels[0]))
+    full = np.empty((labels.size, 3))
+    todo, out = (labels[:-1], full[:-1]) if periodic else (labels, full)
+    if not _shoot_batch(rod, sub, chart, todo, rtol, crossing, out):
+        out[:] = [_scan_row(shoot(rod, sub, chart, x, rtol=rtol, crossing=crossing, derivative=False))
+                  for x in todo.tolist()]
+    # shots that ran out of storage, and those a batch left out after its first one did (status -1)
+    for k in np.flatnonzero((out[:, 0] == kn.EVENT_MAX_STEPS) | (out[:, 0] < 0)).tolist():
+        out[k] = _scan_row(shoot(rod, sub, chart, float(todo[k]), rtol=rtol, crossing=crossing, derivative=False))
+    if periodic:
+        full[-1] = full[0]
+    return full[:, 0].astype(int), full[:, 1], full[:, 2]
+
+
+def _shoot_batch(rod: Rod, sub: Subspaces, chart: Chart, labels: NDArray, rtol: float, crossing: int,
+                 out: NDArray) -> bool:
+    """``kernels.shoot_labels`` into ``out`` (C-contiguous rows: status, F2, F3); False if it raised."""
     s_max = 100.0 * math.log(1.0 / START_DISTANCE) / (0.5 * (sub.Au[0, 0] + sub.Au[1, 1]))
-    cap = max(50_000, _BUFFERS.needed.get(id(sub), 0))
-    S, Yo = _BUFFERS.get(cap)
-    out = np.empty((labels.size, 3))
+    S, Yo = _BUFFERS.get(max(50_000, _BUFFERS.needed.get(id(sub), 0)))
     try:
-        kn.shoot_labels(chart.Qu, chart.Au, chart.LT, chart.LinvT, np.ascontiguousarray(labels, dtype=float),
-                        START_DISTANCE, sub.Xs, kernel_params(rod), sub.Qc, float(rtol), initial_step(sub),
-                        float(s_max), int(crossing), S, Yo, out)
+        kn.shoot_labels(chart.Qu, chart.Au, chart.LT, chart.LinvT, np.ascontiguousarray(labels), START_DISTANCE,
+                        sub.Xs, kernel_params(rod), sub.Qc, float(rtol), initial_step(sub), SCAN_STEP, float(s_max),
+                        int(crossing), S, Yo, out)
     except NUMERICAL_ERRORS:
-        return [first] + [shoot(rod, sub, chart, float(x), rtol=rtol, crossing=crossing, derivative=False)
-                          for x in labels]
-    shots = [first]
-    empty_s, empty_Y = np.empty(0), np.empty((0, 6))
-    for x, (st, G, F3) in zip(labels.tolist(), out.tolist(), strict=True):
-        if int(st) == kn.EVENT_MAX_STEPS:
-            shots.append(shoot(rod, sub, chart, x, rtol=rtol, crossing=crossing, derivative=False))
-            continue
-        X = np.array([math.nan, G, F3, math.nan, math.nan, math.nan])
-        shots.append(Shot(x, G, math.nan, X, int(st), empty_s, empty_Y,
-                          "" if int(st) == kn.EVENT_FOUND else _SHOT_FAILURES.get(int(st), f"kernel status {st}")))
-    return shots
+        return False
+    return True
+
+
+def _scan_row(sh: Shot) -> tuple[float, float, float]:
+    return float(sh.status), sh.G, float(sh.X[2])
 
 
 _SHOT_FAILURES = {
@@ -244,7 +270,10 @@ def solve_label(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: f
     With ``steer`` (for a guess far from the root, as from a scan), while |F2| > 1e-6 the shots
     integrate at the coarser tolerance ``min(1e-8, 1e4 rtol)`` (a third of the steps at rtol = 1e-12;
     finer on long orbits, :func:`_length_factor`): they only steer the label towards the root, whose
-    last one or two shots, the ones judged and returned, are at ``rtol``.
+    last one or two shots, the ones judged and returned, are at ``rtol``.  Steering stops earlier
+    when its quadratic convergence says that the next step lands within the steering shots' own
+    error (:func:`_steered_enough`); that step's derivative is then extrapolated from the last two
+    steering tangents (:func:`_extrapolated_slope`), so the shot at ``rtol`` integrates none.
     """
     if bracket is not None:
         (lo, g_lo), (hi, _) = sorted([bracket[:2], bracket[2:]])
@@ -255,8 +284,11 @@ def solve_label(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: f
     why = f"no convergence in {max_iter} shots"
     coarse_rtol = max(rtol, min(1e-8, 1e4 * rtol) * _length_factor(sub, 1e-2))
     coarse = steer and coarse_rtol > rtol
+    steered: tuple[float, float, float] | None = None  # (label, F2, dF2/dlabel) of the last steering shot
+    extrapolated = False  # dG carried over from the steering shots to the first shot at rtol
     for it in range(1, max_iter + 1):
-        need_derivative = not (math.isfinite(dG) and history and abs(history[-1][1]) <= 1e-6)
+        need_derivative = not (math.isfinite(dG) and history and (abs(history[-1][1]) <= 1e-6 or extrapolated))
+        extrapolated = False
         steering = coarse
         sh = shoot(rod, sub, chart, x, rtol=coarse_rtol if steering else rtol, crossing=crossing,
                    derivative=need_derivative)
@@ -268,8 +300,10 @@ def solve_label(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: f
             break
         if need_derivative:
             dG = sh.dG
+        last_steer = steered
         if steering:
-            coarse = abs(sh.G) > 1e-6
+            coarse = abs(sh.G) > 1e-6 and not _steered_enough(last_steer, sh.G)
+            steered = (x, sh.G, dG)
         elif sh.X[2] > 0 and (best is None or abs(sh.G) < abs(best.G)):
             best = sh
         previous = history[-1][1] if history else math.inf
@@ -303,16 +337,55 @@ def solve_label(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: f
         if xn == x and not steering:
             why = f"Newton stalled at F2 = {sh.G:.3g} (the shooting function is not resolved further)"
             break
+        if steering and not coarse and abs(sh.G) > 1e-6 and last_steer is not None:
+            dG, extrapolated = _extrapolated_slope(last_steer, (x, sh.G, dG), xn)
         x = xn
     tail = ", ".join(f"({a:.12g}, {b:.3g})" for a, b in history[-3:])
     raise ConvergenceError(f"shooting failed after {len(history)} shots: {why}; last (label, F2) = {tail}")
 
 
+def _steered_enough(previous: tuple[float, float, float] | None, G: float) -> bool:
+    """Whether the steering shots have converged so far that the next Newton step lands below the
+    error of a steering shot (~1e-8): with quadratic convergence from the previous shot's F2 = g0 to
+    this one's G, the next F2 is about |G|^3/g0^2; it is enough when that is <= 1e-8 (then the first
+    shot at the final tolerance measures the steering shots' bias, the second removes it)."""
+    if previous is None:
+        return False
+    g0 = abs(previous[1])
+    return abs(G) <= 0.1 * g0 and abs(G) ** 3 <= 1e-8 * g0 * g0
+
+
+def _extrapolated_slope(previous: tuple[float, float, float], last: tuple[float, float, float],
+                        x_next: float) -> tuple[float, bool]:
+    """dF2/dlabel at ``x_next`` extrapolated linearly from the tangents of the last two steering
+    shots (label, F2, dF2/dlabel), and whether that worked (else the last tangent, and the next shot
+    integrates its own): the first shot at the final tolerance then needs no tangent."""
+    (x0, _, d0), (x1, _, d1) = previous, last
+    if not (math.isfinite(d0) and math.isfinite(d1)) or x1 == x0:
+        return d1, False
+    d = d1 + (d1 - d0) * (x_next - x1) / (x1 - x0)
+    return (d, True) if math.isfinite(d) and d != 0.0 else (d1, False)
+
+
 #: Label counts of the successive scans of :func:`shoot_from_scratch`.
 SCRATCH_SCANS = (12, 48, 192)
 
-#: Integration tolerance of the scans (:func:`scan_rtol`) on orbits of moderate length.
-SCAN_RTOL = 1e-7
+#: Integration tolerance of the scans (:func:`scan_rtol`) on short orbits (mean unstable rate above
+#: :data:`SHORT_RATE`): a scan needs only the sign of F2 and whether the crossing has F3 near +T,
+#: which this resolves: F2 within ~1e-4 of its value at rtol 1e-10 (at most 7e-5 over the complex
+#: range of the default rod, 2e-4 at Lambda = 0.5, Gamma = 1.2), a sign wrong only that near a root.
+SCAN_RTOL = 1e-6
+
+#: Mean unstable rate tr(Au)/2 above which an orbit is short (its half orbit ln(1/START_DISTANCE)/a
+#: below ~400) and scanned at :data:`SCAN_RTOL`; longer orbits scan at 1e-7 and finer
+#: (:func:`scan_rtol`).
+SHORT_RATE = 0.05
+
+#: Longest step of the batched scan shots (``kernels.shoot_labels``); the shots of the Newton
+#: iteration take steps up to 1.  At the scan tolerance the step control alone keeps the steps
+#: below ~1 where the tail oscillates at a rate near 1 (half period pi); only slower oscillations
+#: (towards T*) reach this bound.
+SCAN_STEP = 2.0
 
 
 def _length_factor(sub: Subspaces, rate: float) -> float:
@@ -326,9 +399,12 @@ def _length_factor(sub: Subspaces, rate: float) -> float:
 
 
 def scan_rtol(sub: Subspaces) -> float:
-    """The integration tolerance of the label scans: :data:`SCAN_RTOL`, down to 1e-9 as the orbit
-    grows towards T = 0 (:func:`_length_factor` with rate 1e-3)."""
-    return SCAN_RTOL * max(1e-2, _length_factor(sub, 1e-3))
+    """The integration tolerance of the label scans: :data:`SCAN_RTOL` on short orbits (mean unstable
+    rate above :data:`SHORT_RATE`), else 1e-7, down to 1e-9 as the orbit grows towards T = 0
+    (:func:`_length_factor` with rate 1e-3)."""
+    if 0.5 * float(sub.Au[0, 0] + sub.Au[1, 1]) > SHORT_RATE:
+        return SCAN_RTOL
+    return 1e-7 * max(1e-2, _length_factor(sub, 1e-3))
 
 
 def _scan_brackets(rod: Rod, sub: Subspaces, chart: Chart, tension: float, *, center: float, half_width: float,
@@ -343,34 +419,37 @@ def _scan_brackets(rod: Rod, sub: Subspaces, chart: Chart, tension: float, *, ce
     def valid(sh: Shot) -> bool:
         return sh.ok and sh.X[2] > 0.5 * tension
 
-    def one(x: float) -> Shot:
-        return shoot(rod, sub, chart, x, rtol=rtol, crossing=crossing, derivative=False)
-
-    shots = _scan_shots(rod, sub, chart, np.linspace(center - half_width, center + half_width, n + 1), rtol=rtol,
-                        crossing=crossing)
-    jumps, plain = [], []
-    for a, b in zip(shots[:-1], shots[1:], strict=True):
-        if valid(a) != valid(b):
-            jumps.append((a, b) if valid(a) else (b, a))
-        elif valid(a) and (a.G > 0) != (b.G > 0):
-            plain.append((a.label, a.G, b.label, b.G))
+    labels = np.linspace(center - half_width, center + half_width, n + 1)
+    st, G, F3 = _scan_shots(rod, sub, chart, labels, rtol=rtol, crossing=crossing)
+    ok = ((st == kn.EVENT_FOUND) & np.isfinite(G) & (F3 > 0.5 * tension)).tolist()
+    xs, gs = labels.tolist(), G.tolist()
+    jumps: list[tuple[float, float, float]] = []  # (label, F2) at the valid end, the label at the other
+    plain = []
+    for i in range(n):
+        if ok[i] != ok[i + 1]:
+            jumps.append((xs[i], gs[i], xs[i + 1]) if ok[i] else (xs[i + 1], gs[i + 1], xs[i]))
+        elif ok[i] and (gs[i] > 0) != (gs[i + 1] > 0):
+            plain.append((xs[i], gs[i], xs[i + 1], gs[i + 1]))
     if lazy:
-        jumps.sort(key=lambda fb: abs(fb[0].G))
+        jumps.sort(key=lambda j: abs(j[1]))
         yield from plain
     found = []
-    for far, bad in jumps:
+    for far_x, far_g, bad_x in jumps:
         # bisect to the jump; a sign change between the valid end and the point at the jump
-        good = far
+        good_x, good_g = far_x, far_g
         for _ in range(depth):
-            m = one(0.5 * (good.label + bad.label))
-            good, bad = (m, bad) if valid(m) else (good, m)
-            if lazy and (good.G > 0) != (far.G > 0):
-                break
-        if (good.G > 0) != (far.G > 0):
-            if lazy:
-                yield good.label, good.G, far.label, far.G
+            m = shoot(rod, sub, chart, 0.5 * (good_x + bad_x), rtol=rtol, crossing=crossing, derivative=False)
+            if valid(m):
+                good_x, good_g = m.label, m.G
             else:
-                found.append((good.label, good.G, far.label, far.G))
+                bad_x = m.label
+            if lazy and (good_g > 0) != (far_g > 0):
+                break
+        if (good_g > 0) != (far_g > 0):
+            if lazy:
+                yield good_x, good_g, far_x, far_g
+            else:
+                found.append((good_x, good_g, far_x, far_g))
     if not lazy:
         yield from sorted(found + plain, key=lambda br: abs(br[2] - br[0]))
 

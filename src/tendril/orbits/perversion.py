@@ -292,25 +292,23 @@ class Perversion(RodOrbit):
         test), for :func:`tendril.geometry.thickness.core_self_intersects`.  Between the nodes z is
         evaluated only where it can decrease: not on a core interval where the lower bound
         F3(X+) + c0 - sum_r>0 |c_r| of the F3 polynomial (over t in [0, 1]) is positive, since there z
-        increases with s and its least value is at the interval's node nearer s = 0, which is tested."""
+        increases with s and its least value is at the interval's node nearer s = 0, which is tested
+        (the core in one compiled pass, :meth:`tendril.numerics.dense.Dense.axial_returns`)."""
         s = np.asarray(s, dtype=float)[2:]
         if s.size == 0:
             return False
-        c, coef = self._half.core.s, self._half.core.coef[:, :, 2]
-        a, R = self._axial_parts()
+        core = self._half.core
         u = -self._k * s
         h3 = self._uhelix
-        on = (c < 0.0) & (c >= u[-1])
-        if np.any(h3.state[2] * -c[on] + R[on] <= 0.0):  # z at the nodes, times T K
+        hit, unsafe0 = core.axial_returns(float(h3.state[2]), u)
+        if hit:
             return True
-        need = u < c[0]  # the linear tail, where F3 >= F3(X+) - sup |Y|: z increases if that is positive
-        if np.any(need) and h3.state[2] > self._tail_bound():
-            need[:] = False
-        unsafe = h3.state[2] + coef[:, 0] - np.abs(coef[:, 1:]).sum(axis=1) <= 0.0
-        if np.any(unsafe):
-            i = np.minimum(np.maximum(np.searchsorted(c, u, side="right") - 1, 0), c.size - 2)
-            need |= unsafe[i]
-        return bool(np.any(need) and np.any(self._axial_advance(s[need], (a, R)) <= 0.0))
+        # the linear tail, where F3 >= F3(X+) - sup |Y|: z increases if that is positive (and the
+        # first core interval, whose polynomial the grid below the core would otherwise be tested on)
+        tail = u < core.s[0]
+        if not np.any(tail) or not (unsafe0 or h3.state[2] <= self._tail_bound()):
+            return False
+        return bool(np.any(self._axial_advance(s[tail]) <= 0.0))
 
     def _tail_bound(self) -> float:
         """An upper bound of |X - X+| = |exp(Au t) xi| over the linear tail t <= 0 (Qu orthonormal), in
@@ -339,16 +337,15 @@ class Perversion(RodOrbit):
         a = core.coef[:, :, 2] / np.arange(1, m + 1)
         return a, np.append(np.cumsum((np.diff(core.s) * a.sum(axis=1))[::-1])[::-1], 0.0)
 
-    def _axial_advance(self, s: NDArray, parts: tuple[NDArray, NDArray] | None = None) -> NDArray:
+    def _axial_advance(self, s: NDArray) -> NDArray:
         """z(s) - z(0) = int_0^s F3/T for s >= 0 (d3.e3 = F3/T, e3 = F/|F|; F3 is even in s), by exact
         integration of the core's interpolating polynomials (component F3) and, beyond the core, of
-        its linear tail (int_u^s0 Qu exp(Au (x - s0)) xi dx = Qu Au^-1 (xi - exp(Au (u - s0)) xi)).
-        ``parts``: :meth:`_axial_parts`, where the caller has them."""
+        its linear tail (int_u^s0 Qu exp(Au (x - s0)) xi dx = Qu Au^-1 (xi - exp(Au (u - s0)) xi))."""
         core, k, half = self._half.core, self._k, self._half
         u = -k * np.asarray(s, dtype=float)  # unit arclengths on the left half
         c = core.s
         h = np.diff(c)
-        a, R = self._axial_parts() if parts is None else parts
+        a, R = self._axial_parts()
         i = np.minimum(np.maximum(np.searchsorted(c, u, side="right") - 1, 0), c.size - 2)
         t = (u - c[i]) / h[i]
         ai = a[i]
@@ -358,7 +355,7 @@ class Perversion(RodOrbit):
         Y2 = R[i] - h[i] * v * t  # int_u^0 Y2 on the core
         out = u < c[0]
         if np.any(out):
-            eta = np.linalg.solve(half.sub.Au, half.xi)
+            eta = half.tail_moment()
             Y2[out] = R[0] + float(half.sub.Qu[2] @ eta) - linear_tail(half.sub, eta, u[out] - c[0])[:, 2]
         h3 = self._uhelix
         return (h3.state[2] * -u + Y2) / (h3.tension * k)

@@ -211,10 +211,32 @@ function noPicking(gd) {
     glplot.remove(obj); glplot.add(obj);  // re-counts the pick slots (and frees the unused buffers)
   }
 }
-const AX = { zeroline: false, gridcolor: "#eee" };
+const AX = { type: "linear", zeroline: false, gridcolor: "#eee" };  // the type given: no scan of the data for dates
+// the 2-D curves are hairlines: wider strokes cost twice the rasterising of the 2-D panels without a GPU
+// (~40 ms a move in software)
+const LINE = 1;
 const BASE = { margin: { l: 50, r: 10, t: 30, b: 40 }, font: { size: 11 }, legend: { orientation: "h", y: -0.25 },
                paper_bgcolor: "#fff", plot_bgcolor: "#fff" };
 const CONFIG = { displaylogo: false, responsive: true };
+// the 3-D view draws at the screen's pixel ratio (Plotly's default, 2, makes four times the pixels on a
+// plain screen: ~20 ms more per redraw in software WebGL); the PNG download has its own ratio
+const CONFIG3D = { ...CONFIG, plotGlPixelRatio: Math.min(2, Math.max(1, window.devicePixelRatio || 1)) };
+// a range around [lo, hi] (padded by 2% of its span) rounded outward to a grid of about 1/16 of the
+// span (a power of 2), so that a slider step keeps the axes and their ticks and only the curves are
+// redrawn; nearly constant data get a span of 10% of their size (at least 1e-3); undefined (Plotly's
+// autorange) without finite data
+function gridRange(lo, hi) {
+  if (!(hi >= lo) || !Number.isFinite(hi - lo)) return undefined;
+  const span = Math.max(hi - lo, 0.1 * Math.max(Math.abs(lo), Math.abs(hi)), 1e-3), mid = 0.5 * (lo + hi);
+  lo = Math.min(lo, mid - 0.5 * span); hi = Math.max(hi, mid + 0.5 * span);
+  const g = 2 ** Math.round(Math.log2(span / 16));
+  return [g * Math.floor((lo - 0.02 * span) / g), g * Math.ceil((hi + 0.02 * span) / g)];
+}
+function bounds(...arrays) {
+  let lo = Infinity, hi = -Infinity;
+  for (const a of arrays) for (const v of a) { if (v < lo) lo = v; if (v > hi) hi = v; }
+  return [lo, hi];
+}
 
 async function render(v, job) {
   const t1 = performance.now();
@@ -232,61 +254,68 @@ async function render(v, job) {
   }];
   const box = sceneBox([rod[0].x, rod[0].y, rod[0].z]);
   // axes drawn as nothing (not visible: false, with which Plotly ignores the range and the ticks)
-  const noax = r => ({ autorange: false, range: r, tickvals: [], showgrid: false, showline: false, zeroline: false,
+  // (type "linear": otherwise Plotly scans every coordinate for dates to guess the axis type, each time)
+  const noax = r => ({ type: "linear", autorange: false, range: r, tickvals: [], showgrid: false, showline: false, zeroline: false,
     showticklabels: false, showbackground: false, showspikes: false, title: { text: "" } });
   const rodLayout = { margin: { l: 0, r: 0, t: 0, b: 0 }, showlegend: false, uirevision: "rod",
     scene: { aspectmode: "manual", aspectratio: box.ratio, xaxis: noax(box.ranges[0]), yaxis: noax(box.ranges[1]),
              zaxis: noax(box.ranges[2]), camera: { eye: { x: 0.0, y: 2.6, z: 1.3 } } } };
   // the three 2-D views are the panels of one figure (one redraw instead of three)
   const plane = [
-    { x: pl.ellipse.kappa, y: pl.ellipse.tau, mode: "lines", name: "ellipse (50)", line: { color: "#999", dash: "dash" } },
+    { x: pl.ellipse.kappa, y: pl.ellipse.tau, mode: "lines", name: "ellipse (50)", line: { color: "#999", dash: "dash", width: LINE } },
     // the region allowed for diameter D (Fig. 13) and its mirror image (contact depends on |tau| only)
     ...(pl.boundary ? [1, -1].map(sign => ({ x: pl.boundary.kappa, y: pl.boundary.tau.map(t => sign * t), mode: "lines",
-      name: "contact boundary for D", showlegend: sign > 0, legendgroup: "boundary", line: { color: "#2ca02c" },
+      name: "contact boundary for D", showlegend: sign > 0, legendgroup: "boundary", line: { color: "#2ca02c", width: LINE },
       fill: "toself", fillcolor: "rgba(44,160,44,0.07)" })) : []),
-    { x: curv, y: twist, mode: "lines", name: "orbit", line: { color: "#333" } },
+    { x: curv, y: twist, mode: "lines", name: "orbit", line: { color: "#333", width: LINE } },
     { x: pl.helices.kappa, y: pl.helices.tau, mode: "markers", name: "helices X+, X-",
       marker: { size: 9, color: ["#d62728", "#1f77b4"] } },
   ];
   const prof = [
-    { x: s, y: curv, mode: "lines", name: "curvature", line: { color: "#9467bd" }, xaxis: "x2", yaxis: "y2" },
-    { x: s, y: twist, mode: "lines", name: "twist kappa3", line: { color: "#ff7f0e" }, xaxis: "x2", yaxis: "y2" },
+    { x: s, y: curv, mode: "lines", name: "curvature", line: { color: "#9467bd", width: LINE }, xaxis: "x2", yaxis: "y2" },
+    { x: s, y: twist, mode: "lines", name: "twist kappa3", line: { color: "#ff7f0e", width: LINE }, xaxis: "x2", yaxis: "y2" },
   ];
   const spring = [
-    { x: sp.ext, y: sp.T, mode: "lines", name: "perversion spring (60)", line: { color: "#555" }, xaxis: "x3", yaxis: "y3" },
+    { x: sp.ext, y: sp.T, mode: "lines", name: "perversion spring (60)", line: { color: "#555", width: LINE }, xaxis: "x3", yaxis: "y3" },
     { x: [sp.point[0]], y: [sp.point[1]], mode: "markers", name: n.finite ? "clamped rod (z/L, T)" : "current load", marker: { size: 10, color: "#d62728" },
       xaxis: "x3", yaxis: "y3" },
   ];
   const tauMax = 0.6 * n.K / Math.sqrt(n.Gamma);
   const title = (text, x) => ({ text, x, y: 1.06, xref: "paper", yref: "paper", showarrow: false, font: { size: 13 } });
-  const plotsLayout = { ...BASE, uirevision: "plots", margin: { l: 45, r: 10, t: 28, b: 40 },
+  // transition (of no duration): when only the curves and the ranges change, Plotly redraws just those
+  // (its full redraw of the three panels, legend and titles costs ~3x more)
+  const plotsLayout = { ...BASE, uirevision: "plots", margin: { l: 45, r: 10, t: 28, b: 40 }, transition: { duration: 0 },
     annotations: [title("curvature-torsion plane", 0.14), title("along the rod", 0.5), title("spring law", 0.86)],
     xaxis: { ...AX, domain: [0, 0.29], title: { text: "curvature" }, range: [0, 1.05 * n.K] },
     yaxis: { ...AX, title: { text: "twist kappa3" }, range: [-tauMax, tauMax] },
-    xaxis2: { ...AX, domain: [0.36, 0.64], anchor: "y2", title: { text: "arclength s" } },
-    yaxis2: { ...AX, anchor: "x2" },
+    xaxis2: { ...AX, domain: [0.36, 0.64], anchor: "y2", title: { text: "arclength s" }, range: gridRange(...bounds(s)) },
+    yaxis2: { ...AX, anchor: "x2", range: gridRange(...bounds(curv, twist)) },
     xaxis3: { ...AX, domain: [0.71, 1], anchor: "y3", title: { text: "extension delta" }, range: [0, 1] },
-    yaxis3: { ...AX, anchor: "x3", title: { text: "tension T" } } };
+    yaxis3: { ...AX, anchor: "x3", title: { text: "tension T" }, range: gridRange(...bounds(sp.T, [sp.point[1]])) } };
+  // the numbers, the links and the status first, in the same task as the views: a change after the
+  // awaited 2-D update (when its axes change, Plotly's transition draws the curves a task later) could
+  // miss the views' frame and cost a frame of its own; the latency shown is the previous picture's
+  numbers(n);
+  for (const f of ["csv", "json", "stl", "obj"]) document.getElementById("dl-" + f).href = "/api/download/" + f + "?" + job.q;
+  document.getElementById("python-code").value = v.python;
+  const prev = T_.latencies.length ? `, last picture ${T_.latencies[T_.latencies.length - 1].toFixed(0)} ms after its change` : "";
+  document.getElementById("status").textContent =
+    `server ${n.compute_ms.toFixed(1)} ms (solve ${n.solve_ms.toFixed(1)} ms${n.warm_start ? ", warm start" : ""})${prev}`;
   const t2 = performance.now();
-  await Plotly.react("rod3d", rod, rodLayout, CONFIG);
+  await Plotly.react("rod3d", rod, rodLayout, CONFIG3D);
   noPicking(document.getElementById("rod3d"));
   const t3 = performance.now();
   await Plotly.react("plots", [...plane, ...prof, ...spring], plotsLayout, CONFIG);
   const t4 = performance.now();
-  numbers(n);
   last = v;
   T_.lastQuery = v.query;
-  for (const f of ["csv", "json", "stl", "obj"]) document.getElementById("dl-" + f).href = "/api/download/" + f + "?" + job.q;
-  document.getElementById("python-code").value = v.python;
   await new Promise(r => requestAnimationFrame(() => r()));
   const dt = performance.now() - job.t0;
   T_.latencies.push(dt);
-  // where the time went: request and answer (of which the server's computation), decoding, the 3-D view, the 2-D views, the rest and the frame
+  // where the time went: request and answer (of which the server's computation), decoding (and the numbers), the 3-D view, the 2-D views, the frame
   T_.phases.push({ fetch: t1 - job.t0, server: n.compute_ms, decode: t2 - t1, rod3d: t3 - t2, plots2d: t4 - t3,
-                   frame: performance.now() - t4 });
+                   frame: performance.now() - t4, at: job.t0 });
   T_.rendered = job.seq;
-  document.getElementById("status").textContent =
-    `server ${n.compute_ms.toFixed(1)} ms (solve ${n.solve_ms.toFixed(1)} ms${n.warm_start ? ", warm start" : ""}), picture ${dt.toFixed(0)} ms after the change`;
 }
 
 function fmt(x) {
@@ -315,17 +344,27 @@ const FINITE_ROWS = [
 ];
 const SI_ROWS = [["F_N", "force (N)"], ["kappa_per_m", "curvature (1/m)"], ["tau_per_m", "torsion (1/m)"],
   ["width_m", "width (m)"], ["length_excess_m", "length excess (m)"]];
+// the table's rows are built when the set of rows changes; otherwise only the values that changed are
+// written (rebuilding the table each time lays out and repaints all of it)
+let numberRows = "";
 function numbers(n) {
-  const body = document.querySelector("#numbers tbody");
-  body.textContent = "";
-  const add = (key, label, value) => {
-    const tr = document.createElement("tr"), a = document.createElement("td"), b = document.createElement("td");
-    a.textContent = label; b.textContent = fmt(value); b.id = "n-" + key;
-    b.dataset.value = typeof value === "number" ? String(value) : String(value);
-    tr.append(a, b); body.appendChild(tr);
-  };
-  for (const [k, label] of n.finite ? FINITE_ROWS : ROWS) add(k, label, n[k]);
-  if (n.si) for (const [k, label] of SI_ROWS) add(k, label, n.si[k]);
+  const rows = [...(n.finite ? FINITE_ROWS : ROWS).map(([k, label]) => [k, label, n[k]]),
+                ...(n.si ? SI_ROWS.map(([k, label]) => [k, label, n.si[k]]) : [])];
+  const body = document.querySelector("#numbers tbody"), keys = rows.map(r => r[0]).join(",");
+  if (keys !== numberRows) {
+    body.textContent = "";
+    for (const [key, label] of rows) {
+      const tr = document.createElement("tr"), a = document.createElement("td"), b = document.createElement("td");
+      a.textContent = label; b.id = "n-" + key;
+      tr.append(a, b); body.appendChild(tr);
+    }
+    numberRows = keys;
+  }
+  for (const [key, , value] of rows) {
+    const b = document.getElementById("n-" + key), text = fmt(value), data = String(value);
+    if (b.dataset.value !== data) b.dataset.value = data;
+    if (b.textContent !== text) b.textContent = text;
+  }
 }
 
 // -- downloads, copy -----------------------------------------------------------------------------

@@ -15,7 +15,8 @@ from .clamped import clamped_jac, clamped_rhs
 from .system import dev_rhs, jac_dev
 
 __all__ = ["GAUSS_A", "GAUSS_B", "GAUSS_C", "KIRCHHOFF", "CLAMPED", "gauss_newton_system", "gauss_newton_kirchhoff",
-           "gauss_stage_guess", "gauss_update", "gauss_step_maps", "gauss_shoot", "bvp_banded_solve", "bvp_band_matrix"]
+           "gauss_stage_guess", "gauss_update", "gauss_step_maps", "gauss_shoot",
+           "gauss_shoot_clamped", "bvp_banded_solve", "bvp_band_matrix"]
 
 _GAUSS_M = 4
 #: the systems the kernels know (the ``kind`` argument)
@@ -99,10 +100,71 @@ def _lu_solve_inplace(M, R):
 
 
 @jit
+def _lu_factor_solve(M, R, piv):
+    """:func:`_lu_solve_inplace` that keeps the factorisation: on return M holds U and, below the
+    diagonal, the multipliers of L, and piv[c] the row swapped with row c at step c (LAPACK getrf's
+    convention), for :func:`_lu_apply`.  The same arithmetic as :func:`_lu_solve_inplace`."""
+    n = M.shape[0]
+    k = R.shape[1]
+    pmin = np.inf
+    for c in range(n):
+        p = c
+        best = abs(M[c, c])
+        for r in range(c + 1, n):
+            if abs(M[r, c]) > best:
+                best = abs(M[r, c])
+                p = r
+        pmin = min(pmin, best)
+        piv[c] = p
+        if best == 0.0:
+            return 0.0
+        if p != c:
+            for j in range(n):
+                M[c, j], M[p, j] = M[p, j], M[c, j]
+            for j in range(k):
+                R[c, j], R[p, j] = R[p, j], R[c, j]
+        inv = 1.0 / M[c, c]
+        for r in range(c + 1, n):
+            f = M[r, c] * inv
+            M[r, c] = f
+            if f != 0.0:
+                for j in range(c + 1, n):
+                    M[r, j] -= f * M[c, j]
+                for j in range(k):
+                    R[r, j] -= f * R[c, j]
+    for c in range(n - 1, -1, -1):
+        inv = 1.0 / M[c, c]
+        for j in range(k):
+            acc = R[c, j]
+            for q in range(c + 1, n):
+                acc -= M[c, q] * R[q, j]
+            R[c, j] = acc * inv
+    return pmin
+
+
+@jit
+def _lu_apply(M, piv, b):
+    """Solve with the factors of :func:`_lu_factor_solve`: b (n,) is overwritten by M^-1 b."""
+    n = M.shape[0]
+    for c in range(n):
+        p = piv[c]
+        if p != c:
+            b[c], b[p] = b[p], b[c]
+        for r in range(c + 1, n):
+            b[r] -= M[r, c] * b[c]
+    for c in range(n - 1, -1, -1):
+        acc = b[c]
+        for q in range(c + 1, n):
+            acc -= M[c, q] * b[q]
+        b[c] = acc / M[c, c]
+
+
+@jit
 def _clamped_work(m):
-    """The scratch arrays of :func:`_interval_clamped` for m stages: (Mw, Bw, Mq, Bq, V, U)."""
+    """The scratch arrays of :func:`_interval_clamped` for m stages: (Mw, Bw, Mq, Bq, V, U, pw, pq),
+    pw and pq the pivots of the factored Mw and Mq."""
     return (np.empty((6 * m, 6 * m)), np.empty((6 * m, 7)), np.empty((4 * m, 4 * m)), np.empty((4 * m, 11)),
-            np.empty((6, 7)), np.empty((4, 11)))
+            np.empty((6, 7)), np.empty((4, 11)), np.empty(6 * m, dtype=np.int64), np.empty(4 * m, dtype=np.int64))
 
 
 @jit
@@ -112,7 +174,8 @@ def _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work):
     in the groups w = (F, kappa), q, x, with the x block the identity, and the stages never depend
     on the mesh value of x (those columns of S are zero).  Solved group by group (a fifth of the
     work of the full elimination).  Fills R as :func:`_interval` does; ``work`` is
-    :func:`_clamped_work` (no allocation per interval)."""
+    :func:`_clamped_work` (no allocation per interval), left with the factored Mw and Mq and their
+    pivots (:func:`_frozen_store`)."""
     m = Ga.shape[0]
     n = 13
     res_max = 0.0
@@ -131,7 +194,7 @@ def _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work):
         for c in range(n):
             R[r_, c] = 0.0
     # w = (F, kappa): (I - h A (x) Jww) dKw = Jww dy_w + r_w; 6 columns for dy_w, 1 for t
-    Mw, Bw, Mq, Bq, V, U = work
+    Mw, Bw, Mq, Bq, V, U, pw, pq = work
     for j in range(m):
         for a in range(6):
             row = 6 * j + a
@@ -143,7 +206,7 @@ def _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work):
             for b in range(6):
                 Bw[row, b] = J[j, 7 + a, 7 + b]
             Bw[row, 6] = R[n * j + 7 + a, n]
-    pm = _lu_solve_inplace(Mw, Bw)
+    pm = _lu_factor_solve(Mw, Bw, pw)
     # q: (I - h A (x) Jqq) dKq = Jqq dy_q + Jqw (dy_w + h sum_l A_jl dKw_l) + r_q
     # columns: dy_q (4), dy_w (6), t (1)
     for j in range(m):
@@ -171,7 +234,7 @@ def _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work):
                     Bq[row, 4 + c] = acc
                 else:
                     Bq[row, 10] = acc + R[n * j + 3 + a, n]
-    pm = min(pm, _lu_solve_inplace(Mq, Bq))
+    pm = min(pm, _lu_factor_solve(Mq, Bq, pq))
     # x: dKx = Jxq (dy_q + h sum_l A_jl dKq_l) + r_x; columns dy_q (4), dy_w (6), t (1)
     for j in range(m):
         for b in range(4):
@@ -212,7 +275,7 @@ def _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK):
     right-hand side).  Returns the smallest pivot."""
     m = Ga.shape[0]
     n = 13
-    Mw, Bw, Mq, Bq, V, U = work
+    Mw, Bw, Mq, Bq, V, U = work[0], work[1], work[2], work[3], work[4], work[5]
     for j in range(m):
         for q in range(n):
             acc = 0.0
@@ -269,6 +332,89 @@ def _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK):
         for a in range(6):
             dK[j, 7 + a] = bw[6 * j + a, 0]
     return pm
+
+
+@jit
+def _frozen_store(work, J, i, Fw, Fq, Pw, Pq, Cqw, Cxq):
+    """Keep the factored stage matrices of interval i (left in ``work`` by :func:`_interval_clamped`)
+    and the coupling blocks dq'/dw, dx'/dq of J at its stages, for :func:`_frozen_correction`."""
+    Mw, Mq, pw, pq = work[0], work[2], work[6], work[7]
+    m = J.shape[0]
+    for a in range(Mw.shape[0]):
+        Pw[i, a] = pw[a]
+        for b in range(Mw.shape[1]):
+            Fw[i, a, b] = Mw[a, b]
+    for a in range(Mq.shape[0]):
+        Pq[i, a] = pq[a]
+        for b in range(Mq.shape[1]):
+            Fq[i, a, b] = Mq[a, b]
+    for j in range(m):
+        for a in range(4):
+            for b in range(6):
+                Cqw[i, j, a, b] = J[j, 3 + a, 7 + b]
+        for a in range(3):
+            for b in range(4):
+                Cxq[i, j, a, b] = J[j, a, 3 + b]
+
+
+@jit
+def _frozen_correction(y, Ki, h, Xs, p, Ga, i, Fw, Fq, Pw, Pq, Cqw, Cxq, Ystage, gv, dK, bw, bq, V, U, goal):
+    """A simplified-Newton correction dK of the stages of interval i of the clamped rod: the exact
+    stage residual, solved with the stage matrices of the last linearisation of that interval
+    (:func:`_frozen_store`; the block elimination of :func:`_stage_correction_clamped` with the
+    factors kept, no Jacobian and no factorisation).  Returns the largest stage residual; when it is
+    at most ``goal``, dK is not computed (zero)."""
+    m = Ga.shape[0]
+    n = 13
+    res = 0.0
+    for j in range(m):
+        for q in range(n):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * Ki[l, q]
+            Ystage[q] = y[q] + h * acc
+        clamped_rhs(Ystage, Xs, p, gv)
+        for q in range(n):
+            r = gv[q] - Ki[j, q]
+            dK[j, q] = r
+            res = max(res, abs(r))
+    if res <= goal:
+        for j in range(m):
+            for q in range(n):
+                dK[j, q] = 0.0
+        return res
+    for j in range(m):
+        for a in range(6):
+            bw[6 * j + a] = dK[j, 7 + a]
+    _lu_apply(Fw[i], Pw[i], bw)
+    for j in range(m):
+        for b in range(6):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * bw[6 * l + b]
+            V[b] = h * acc
+        for a in range(4):
+            acc = dK[j, 3 + a]
+            for b in range(6):
+                acc += Cqw[i, j, a, b] * V[b]
+            bq[4 * j + a] = acc
+    _lu_apply(Fq[i], Pq[i], bq)
+    for j in range(m):
+        for b in range(4):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * bq[4 * l + b]
+            U[b] = h * acc
+        for a in range(3):
+            acc = dK[j, a]
+            for b in range(4):
+                acc += Cxq[i, j, a, b] * U[b]
+            dK[j, a] = acc
+        for a in range(4):
+            dK[j, 3 + a] = bq[4 * j + a]
+        for a in range(6):
+            dK[j, 7 + a] = bw[6 * j + a]
+    return res
 
 
 @jit
@@ -590,6 +736,179 @@ def gauss_shoot(kind, Ynodes, first, hs, Kst, Xs, p, Ga, Gb, tol, max_iter, Ymes
 
 
 @jit
+def _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv):
+    """max |g(y + h sum_l A_jl K_l) - K_j| over the stages of one interval of the clamped rod (the
+    residual of its stage equations; m right-hand sides, no Jacobian)."""
+    m = Ga.shape[0]
+    n = 13
+    res = 0.0
+    for j in range(m):
+        for q in range(n):
+            acc = 0.0
+            for l in range(m):
+                acc += Ga[j, l] * Ki[l, q]
+            Ystage[q] = y[q] + h * acc
+        clamped_rhs(Ystage, Xs, p, gv)
+        for q in range(n):
+            res = max(res, abs(gv[q] - Ki[j, q]))
+    return res
+
+
+@jit
+def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kept, Fw, Fq, Pw, Pq, Cqw, Cxq, Xs, p,
+                        Ga, Gb, tol, s_tol, max_iter, Ymesh_out, Yend_out, Gseg_out):
+    """:func:`gauss_shoot` for the clamped rod (n = 13), cheaper from one call to the next.
+
+    * Predictor: ``Sst`` (N, 13 m, 13) and ``Yst`` (N + 1, 13) hold the stage sensitivities
+      S_i = dK_i/dy_i of the last linearisation and the mesh values of the last call (``warm``:
+      they do); the stages start from K_i + S_i (y_i - y_i^last), within O(|y_i - y_i^last|^2).
+    * Simplified Newton: while they contract, stage corrections with the factored stage matrices of
+      the interval's last linearisation (:func:`_frozen_correction`; ``kept``: Fw, Fq, Pw, Pq, Cqw,
+      Cxq hold them), then Newton corrections (:func:`_stage_correction_clamped`), until the stage
+      residual (:func:`_stage_residual_clamped`, relative to max(1, |K|)) is below ``s_tol``
+      (``tol`` without ``derivatives``).
+    * With ``derivatives``: one linearisation there (:func:`_interval_clamped`, which refreshes the
+      kept matrices) gives S_i and G_i = I + h sum_j b_j S_ij, exact to O(s_tol), and a last
+      correction, after which the residual must be below ``tol``; Gseg_out the products as in
+      :func:`gauss_shoot`.  Without: no linearisation, Gseg_out and Sst untouched (Yst is updated:
+      the next predictor is still of first order).
+
+    Fills Ymesh_out and Yend_out as :func:`gauss_shoot`.  Returns the largest final stage residual
+    relative to max(1, |K|) (inf: a singular stage system, or ``max_iter`` iterations without
+    convergence)."""
+    M = first.shape[0] - 1
+    m = Ga.shape[0]
+    n = 13
+    nm = n * m
+    R = np.empty((nm, n + 1))
+    J = np.empty((m, n, n))
+    Ystage = np.empty(n)
+    gv = np.empty(n)
+    work = _clamped_work(m)
+    Gi = np.empty((n, n))
+    Gacc = np.empty((n, n))
+    tmp = np.zeros((n, n))
+    dK = np.empty((m, n))
+    dy = np.empty(n)
+    y = np.empty(n)
+    bw = np.empty(6 * m)
+    bq = np.empty(4 * m)
+    V1 = np.empty(6)
+    U1 = np.empty(4)
+    worst = 0.0
+    for k in range(M):
+        for q in range(n):
+            y[q] = Ynodes[k, q]
+            Ymesh_out[first[k], q] = y[q]
+            for r_ in range(n):
+                Gacc[q, r_] = 1.0 if q == r_ else 0.0
+        for i in range(first[k], first[k + 1]):
+            h = hs[i]
+            Ki = Kst[i]
+            if warm:  # K += S (y - y_last)
+                for q in range(n):
+                    dy[q] = y[q] - Yst[i, q]
+                for j in range(m):
+                    for q in range(n):
+                        acc = 0.0
+                        for r_ in range(n):
+                            acc += Sst[i, n * j + q, r_] * dy[r_]
+                        Ki[j, q] += acc
+            big = 1.0  # the residual is relative to max(1, |K|): its rounding floor
+            for j in range(m):
+                for q in range(n):
+                    big = max(big, abs(Ki[j, q]))
+            goal = (s_tol if derivatives else tol) * big
+            res = np.inf  # the residual before the last correction: an upper bound of the one after it
+            if kept:
+                prev = np.inf
+                for _ in range(max_iter):
+                    r0 = _frozen_correction(y, Ki, h, Xs, p, Ga, i, Fw, Fq, Pw, Pq, Cqw, Cxq, Ystage, gv, dK, bw, bq,
+                                            V1, U1, goal)
+                    if not r0 < 0.5 * prev:  # not contracting (or not finite): Newton below
+                        break
+                    if r0 <= goal:
+                        res = r0
+                        break
+                    for j in range(m):
+                        for q in range(n):
+                            Ki[j, q] += dK[j, q]
+                    res = r0
+                    prev = r0
+            if res > goal:
+                res = _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv)
+            it = 0
+            while True:
+                if res > (s_tol if derivatives else tol) * big:
+                    if it >= max_iter:
+                        return np.inf
+                    pm = _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK)
+                    if pm == 0.0:
+                        return np.inf
+                    for j in range(m):
+                        for q in range(n):
+                            Ki[j, q] += dK[j, q]
+                    it += 1
+                    res = _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv)
+                    continue
+                if not derivatives:
+                    break
+                # S at stages within the residual s_tol of the solution, and a last correction
+                _, pm = _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work)
+                if pm == 0.0:
+                    return np.inf
+                _frozen_store(work, J, i, Fw, Fq, Pw, Pq, Cqw, Cxq)
+                for j in range(m):
+                    for q in range(n):
+                        Ki[j, q] += R[n * j + q, n]
+                it += 1
+                res = _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv)
+                if res <= tol * big:
+                    break
+                if it >= max_iter:
+                    return np.inf
+            worst = max(worst, res / big)
+            for q in range(n):
+                Yst[i, q] = y[q]
+                acc = 0.0
+                for j in range(m):
+                    acc += Gb[j] * Ki[j, q]
+                Ymesh_out[i + 1, q] = y[q] + h * acc
+            if not derivatives:
+                for q in range(n):
+                    y[q] = Ymesh_out[i + 1, q]
+                continue
+            for row in range(nm):
+                for r_ in range(n):
+                    Sst[i, row, r_] = R[row, r_]
+            for q in range(n):
+                for r_ in range(n):
+                    g = 1.0 if r_ == q else 0.0
+                    for j in range(m):
+                        g += h * Gb[j] * R[n * j + q, r_]
+                    Gi[q, r_] = g
+            for q in range(n):
+                y[q] = Ymesh_out[i + 1, q]
+                # the step derivatives are block triangular in (x, q, w): row q has non-zero
+                # entries from column lo on only, and so has the product
+                lo = 0 if q < 3 else (3 if q < 7 else 7)
+                for r_ in range(lo, n):
+                    acc = 0.0
+                    for l in range(lo, n):
+                        acc += Gi[q, l] * Gacc[l, r_]
+                    tmp[q, r_] = acc
+            for q in range(n):
+                for r_ in range(n):
+                    Gacc[q, r_] = tmp[q, r_]
+        for q in range(n):
+            Yend_out[k, q] = y[q]
+            if derivatives:
+                for r_ in range(n):
+                    Gseg_out[k, q, r_] = Gacc[q, r_]
+    return worst
+
+
+@jit
 def gauss_stage_guess(kind, Yst, Xs, p, Kst):
     """Stage derivatives K = g(X* + Y) from stage values Yst (N, m, n)."""
     N, m = Yst.shape[0], Yst.shape[1]
@@ -617,7 +936,7 @@ def gauss_update(Ymesh, Kst, dy, S, t):
 @jit
 def bvp_band_matrix(G, c, BL, rL, BR, rR):
     """The band system of :func:`bvp_banded_solve` in LAPACK's ``gbsv`` storage: returns
-    (ab (2 kl + ku + 1, n), b (n,), kl, ku) with ab[kl + ku + i - j, j] = a_ij."""
+    (ab (2 kl + ku + 1, n), Fortran-ordered, b (n,), kl, ku) with ab[kl + ku + i - j, j] = a_ij."""
     N = G.shape[0]
     d = G.shape[1]
     kL = BL.shape[0]
@@ -625,8 +944,8 @@ def bvp_band_matrix(G, c, BL, rL, BR, rR):
     kl = kL + d - 1
     ku = 2 * d - 1 - kL
     off = kl + ku
-    ab = np.zeros((2 * kl + ku + 1, n))
-    b = np.empty(n)
+    ab = np.zeros((n, 2 * kl + ku + 1)).T  # Fortran order: what gbsv takes without a copy, and the
+    b = np.empty(n)                          # entries of one column are neighbours in memory
     for r in range(kL):
         for q in range(d):
             ab[off + r - q, q] = BL[r, q]

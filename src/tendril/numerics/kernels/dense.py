@@ -12,7 +12,7 @@ from ._jit import jit
 from .system import dev_rhs
 
 __all__ = ["HERMITE_DERIVATIVES", "hermite_coefficients", "hermite_eval", "hermite_component_max",
-           "hermite_norm_crossing", "hermite_summary"]
+           "hermite_norm_crossing", "hermite_summary", "axial_core_returns"]
 
 HERMITE_DERIVATIVES = 5
 
@@ -227,8 +227,12 @@ def hermite_summary(s, coef, Y, thr, moments):
         else:
             t = (0.5 * (s[k] + s[k + 1]) - s[k]) / (s[k + 1] - s[k])
         nrm2 = 0.0
-        for q in range(6):
-            nrm2 += _poly_val(coef, k, q, t) ** 2
+        if t == 0.0:  # at a node the polynomial is its constant coefficient
+            for q in range(6):
+                nrm2 += coef[k, 0, q] ** 2
+        else:
+            for q in range(6):
+                nrm2 += _poly_val(coef, k, q, t) ** 2
         if nrm2 > thr2:
             if g > 0:
                 kk = (g - 1) // 2
@@ -256,3 +260,61 @@ def hermite_summary(s, coef, Y, thr, moments):
             exact[q] += h * acc
             gauss[q] += h * acc_g
     return u_cross, top, exact, gauss
+
+
+@jit
+def axial_core_returns(s, coef, F3p, u):
+    """Whether the axial advance of a perversion returns to its symmetry plane on the core, from the
+    F3 polynomials (component 2) of :func:`hermite_coefficients` on the half orbit's nodes ``s``
+    (ascending to 0), F3p = F3 at X+ and the unit arclengths ``u`` <= 0 of a grid:
+    T k (z(-u) - z(0)) = F3p (-u) + int_u^0 Y2 (Y2 the F3 deviation, integrated exactly).
+
+    Returns (hit, unsafe0): hit when that is <= 0 at a node in [min u, 0) or at a grid point of the
+    core on an interval where F3 can be negative (its lower bound F3p + c0 - sum_{r>0} |c_r| over
+    t in [0, 1] is <= 0; elsewhere z increases there and its least value is at a node, tested);
+    unsafe0 whether the first interval is such one (grid points below the core are then tested
+    on the linear tail by the caller)."""
+    n = s.shape[0]
+    m = coef.shape[1]
+    R = np.empty(n)  # int_{s_j}^0 Y2, summed from s = 0 outwards
+    R[n - 1] = 0.0
+    acc = 0.0
+    for i in range(n - 2, -1, -1):
+        a = 0.0
+        for r in range(m):
+            a += coef[i, r, 2] / (r + 1)
+        acc += (s[i + 1] - s[i]) * a
+        R[i] = acc
+    u_min = u[0]
+    for j in range(u.shape[0]):
+        u_min = min(u_min, u[j])
+    for i in range(n):
+        if s[i] < 0.0 and s[i] >= u_min and F3p * -s[i] + R[i] <= 0.0:
+            return True, False
+    unsafe = np.empty(n - 1, dtype=np.bool_)
+    for i in range(n - 1):
+        low = F3p + coef[i, 0, 2]
+        for r in range(1, m):
+            low -= abs(coef[i, r, 2])
+        unsafe[i] = low <= 0.0
+    for j in range(u.shape[0]):
+        x = u[j]
+        if x < s[0]:
+            continue
+        lo, hi = 0, n - 2
+        while lo < hi:  # last i with s[i] <= x, clipped to [0, n-2]
+            mid = (lo + hi + 1) // 2
+            if s[mid] <= x:
+                lo = mid
+            else:
+                hi = mid - 1
+        if not unsafe[lo]:
+            continue
+        h = s[lo + 1] - s[lo]
+        t = (x - s[lo]) / h
+        v = coef[lo, m - 1, 2] / m
+        for r in range(m - 2, -1, -1):
+            v = v * t + coef[lo, r, 2] / (r + 1)
+        if F3p * -x + R[lo] - h * v * t <= 0.0:
+            return True, unsafe[0]
+    return False, unsafe[0]

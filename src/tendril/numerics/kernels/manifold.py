@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ._jit import jit
-from .integrator import EVENT_FAILED, EVENT_FOUND, dop853
+from .integrator import EVENT_FAILED, EVENT_FOUND, EVENT_MAX_STEPS, dop853
 from .system import level_set2
 
 __all__ = ["fixed_point_bases", "expm2", "linear_flow", "flow_to_radius", "manifold_start", "shoot", "shoot_labels"]
@@ -257,10 +257,16 @@ def manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0):
 
 @jit
 def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, s_max, crossing, nv, S_out, Y_out):
-    """One shot: start on W^u(X+) at ``label``, integrate to the ``crossing``-th downward crossing of
-    F1 = 0 and return (status, n_nodes, G = F2 there, dG/dlabel, s*, X(s*)).
+    """One shot: start on W^u(X+) at ``label``, integrate (steps up to 1) to the ``crossing``-th
+    downward crossing of F1 = 0 and return (status, n_nodes, G = F2 there, dG/dlabel, s*, X(s*)).
 
     With s*(label) fixed by F1(s*) = 0: dG/dlabel = Z2 - F2' Z1 / F1' (Z = dY/dlabel)."""
+    return _shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, 1.0, s_max, crossing, nv, S_out, Y_out)
+
+
+@jit
+def _shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, h_max, s_max, crossing, nv, S_out, Y_out):
+    """:func:`shoot` with steps up to ``h_max``."""
     W0 = np.empty(12)
     manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0)
     X = np.empty(6)
@@ -273,7 +279,7 @@ def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, s_max, crossing, n
     # the event F1 = 0 downward (index 0, direction -1) as run-time integers: literal ones would
     # compile a second dop853 beside the one tendril.shooting.integrate calls
     index = crossing - crossing
-    st, n, s, W, dW = dop853(W0[: 6 * (1 + nv)], Xs, p, nv, s_max, rtol, 1e-300, h0, 1.0, index, 0.0, index - 1,
+    st, n, s, W, dW = dop853(W0[: 6 * (1 + nv)], Xs, p, nv, s_max, rtol, 1e-300, h0, h_max, index, 0.0, index - 1,
                              crossing, 1e3, S_out, Y_out)
     for i in range(6):
         X[i] = Xs[i] + W[i]
@@ -285,13 +291,23 @@ def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, s_max, crossing, n
 
 
 @jit
-def shoot_labels(Qu, Au, LT, LinvT, labels, eps, Xs, p, Qc, rtol, h0, s_max, crossing, S_out, Y_out, out):
-    """:func:`shoot` without the tangent from every label of ``labels`` (one call for a whole scan):
-    out[k] = (status, G, F3 at the crossing); the nodes of the last shot are left in S_out, Y_out."""
+def shoot_labels(Qu, Au, LT, LinvT, labels, eps, Xs, p, Qc, rtol, h0, h_max, s_max, crossing, S_out, Y_out, out):
+    """:func:`shoot` without the tangent, with steps up to ``h_max``, from every label of ``labels``
+    (one call for a whole scan): out[k] = (status, G, F3 at the crossing); the nodes of the last
+    shot are left in S_out, Y_out.
+    If the first shot runs out of node storage (EVENT_MAX_STEPS: a long orbit, whose shots would all
+    run out), the others are not shot: out[k, 0] = -1 for them (the caller sizes the storage and
+    shoots them again)."""
     nv = crossing - crossing  # run-time 0: the signature of shoot called from Python
     for k in range(labels.shape[0]):
-        st, n, G, dG, s, X = shoot(Qu, Au, LT, LinvT, labels[k], eps, Xs, p, Qc, rtol, h0, s_max, crossing, nv,
-                                   S_out, Y_out)
+        st, n, G, dG, s, X = _shoot(Qu, Au, LT, LinvT, labels[k], eps, Xs, p, Qc, rtol, h0, h_max, s_max, crossing,
+                                    nv, S_out, Y_out)
         out[k, 0] = st
         out[k, 1] = G
         out[k, 2] = X[2]
+        if k == 0 and st == EVENT_MAX_STEPS:
+            for j in range(1, labels.shape[0]):
+                out[j, 0] = -1.0
+                out[j, 1] = math.nan
+                out[j, 2] = math.nan
+            return
