@@ -14,6 +14,20 @@ banded), the bordered matrices are assembled sparse and factored by SuperLU
 is sign(prod diag U) times the parities of the two permutations, and the condition estimate is
 1 / (||J||_1 ||J^-1||_1) with Higham's block 1-norm estimate of the inverse
 (``scipy.sparse.linalg.onenormest``, the estimator gecon uses too).
+
+A problem whose F_u knows its own structure offers it through two methods (duck-typed, so that
+this layer needs nothing of the problem): ``F_u.bordered(F_p, row)`` returns the bordered matrix
+as an object with ``toarray()`` and ``factor_structured(equilibrate)``, and :func:`factor` calls the
+latter (any F_u with ``factor_structured`` is factored by it; ``toarray()`` serves the SVDs).  For
+a block bidiagonal F_u (multiple shooting, :class:`tendril.finite.ClampedEquations`) the dense
+border row is carried along the nodes by running sums sigma_k = sigma_{k-1} + w_k . x_k, one
+unknown per node, which makes the whole system banded: :func:`factor_banded` factors that
+augmented matrix A by LAPACK gbtrf (partial pivoting; Ascher, Mattheij & Russell, *Numerical
+Solution of Boundary Value Problems for ODEs*, 1995, section 7.3, for the banded form of multiple
+shooting), whose Schur complement on the original rows and columns is J.  The eliminated block
+(the sums) is unit lower bidiagonal, so det A = det J times the parities of the two orderings;
+the condition estimate is the 1-norm estimate of J^-1 (Hager 1984, Higham 1988: LAPACK lacn2, the
+estimator of gecon) with the solves of A, on J itself.
 """
 
 from __future__ import annotations
@@ -31,7 +45,8 @@ from tendril._validate import Status
 if TYPE_CHECKING:
     from .problem import ContinuationProblem
 
-__all__ = ["NewtonResult", "Factored", "SparseFactored", "factor", "bordered", "dense", "correct"]
+__all__ = ["NewtonResult", "Factored", "SparseFactored", "BandFactored", "factor", "factor_banded", "bordered",
+           "permutation_sign", "dense", "correct"]
 
 Array = NDArray[np.float64]
 
@@ -51,7 +66,7 @@ class NewtonResult(NamedTuple):
     iterations: int
     residual: float
     status: Status
-    factored: Factored | SparseFactored | None = None
+    factored: Factored | SparseFactored | BandFactored | None = None
     step: float = math.inf
 
 
@@ -94,7 +109,93 @@ class SparseFactored:
         return np.asarray(self.lu.solve(self.row_scale * b), dtype=float)
 
 
-def _parity(perm: Array) -> float:
+class BandFactored:
+    """An LU factorisation (LAPACK gbtrf) of a banded matrix A whose Schur complement on the rows
+    ``rows`` and columns ``cols`` of A (the others eliminated) is D J, for a square J with row
+    equilibration D (:func:`factor_banded`); the fields and :meth:`solve` of :class:`Factored`."""
+
+    def __init__(self, lu: Any, piv: Any, band: tuple[int, int], maps: tuple[Array, Array], sign: float,
+                 row_scale: Array) -> None:
+        self.lu, self.piv, self.band, self.sign, self.row_scale = lu, piv, band, sign, row_scale
+        self.rows, self.cols = maps
+        self.rcond = 0.0
+
+    @property
+    def signed_rcond(self) -> float:
+        return self.sign * self.rcond
+
+    def solve(self, b: Array) -> Array:
+        """x with J x = b."""
+        return self.apply(self.row_scale * np.asarray(b, dtype=float), False)
+
+    def apply(self, b: Array, transpose: bool) -> Array:
+        """(D J)^-1 b, or (D J)^-T b: b on the kept rows of A (columns for the transpose), zero on
+        the eliminated ones, and the solution read on the kept columns (rows)."""
+        from scipy.linalg.lapack import dgbtrs
+
+        put, get = (self.cols, self.rows) if transpose else (self.rows, self.cols)
+        z = np.zeros((self.lu.shape[1], 1))
+        z[put, 0] = b
+        x, _ = dgbtrs(self.lu, self.band[0], self.band[1], z, self.piv, trans=1 if transpose else 0,
+                      overwrite_b=True)
+        return np.asarray(x[get, 0], dtype=float)
+
+
+def _inverse_norm1(f: BandFactored, n: int) -> float:
+    """A lower estimate of ||(D J)^-1||_1 (n >= 2): Hager's method with Higham's refinements, step
+    by step LAPACK dlacn2 (at most 5 iterations, then the alternating-sign test vector)."""
+    x = f.apply(np.full(n, 1.0 / n), False)
+    est = float(np.sum(np.abs(x)))
+    sgn = np.where(x >= 0.0, 1.0, -1.0)
+    x = f.apply(sgn, True)
+    j, it = int(np.argmax(np.abs(x))), 2
+    while True:
+        e = np.zeros(n)
+        e[j] = 1.0
+        x = f.apply(e, False)
+        old, est = est, float(np.sum(np.abs(x)))
+        new = np.where(x >= 0.0, 1.0, -1.0)
+        if np.array_equal(new, sgn) or est <= old:  # converged, or cycling (lacn2 keeps the last est)
+            break
+        sgn = new
+        x = f.apply(sgn, True)
+        last, j = j, int(np.argmax(np.abs(x)))
+        if x[last] == abs(x[j]) or it >= 5:
+            break
+        it += 1
+    alt = (1.0 + np.arange(n) / (n - 1)) * np.where(np.arange(n) % 2, -1.0, 1.0)
+    return max(est, 2.0 * float(np.sum(np.abs(f.apply(alt, False)))) / (3 * n))
+
+
+def factor_banded(ab: Array, band: tuple[int, int], maps: tuple[Array, Array], order_sign: float,
+                  norm1: float, row_scale: Array) -> BandFactored | None:
+    """Factor the banded matrix A given in LAPACK band storage ``ab`` (shape (2 kl + ku + 1, N), the
+    band in its rows kl..2 kl + ku; overwritten) with ``band`` = (kl, ku), whose Schur complement on
+    the rows and columns ``maps`` = (rows, cols) of A is D J (n x n: the rest of A, eliminated, a
+    block of determinant > 0).  ``order_sign`` is the sign of det A / det (D J) (the parities of
+    the orderings), ``norm1`` = ||D J||_1.  None where J is singular to working precision (a zero
+    pivot, or a reciprocal condition number of D J below n eps) or A is not finite."""
+    from scipy.linalg.lapack import dgbtrf
+
+    kl, ku = band
+    if not np.all(np.isfinite(ab)):
+        return None
+    lu, piv, info = dgbtrf(ab, kl, ku, overwrite_ab=True)
+    d = lu[kl + ku]
+    if info != 0 or np.any(d == 0.0) or not np.all(np.isfinite(d)):
+        return None
+    swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
+    sign = order_sign * float(np.prod(np.sign(d))) * (-1.0 if swaps % 2 else 1.0)
+    out = BandFactored(lu, piv, band, maps, sign, row_scale)
+    n = maps[0].size
+    inv1 = _inverse_norm1(out, n)
+    out.rcond = 1.0 / (norm1 * inv1) if norm1 > 0 and inv1 > 0 and math.isfinite(inv1) else 0.0
+    if not out.rcond > n * _EPS:
+        return None
+    return out
+
+
+def permutation_sign(perm: Array) -> float:
     """The sign of a permutation (given as an index array): (-1)^(n - number of cycles)."""
     perm = np.asarray(perm)
     seen = np.zeros(perm.size, dtype=bool)
@@ -131,7 +232,7 @@ def _factor_sparse(J: Any, equilibrate: bool) -> SparseFactored | None:
     d = lu.U.diagonal()
     if np.any(d == 0.0) or not np.all(np.isfinite(d)):
         return None
-    sign = float(np.prod(np.sign(d))) * _parity(lu.perm_r) * _parity(lu.perm_c)
+    sign = float(np.prod(np.sign(d))) * permutation_sign(lu.perm_r) * permutation_sign(lu.perm_c)
     inv = LinearOperator((n, n), matvec=lu.solve, rmatvec=lambda b: lu.solve(b, trans="T"), dtype=float)
     norm1 = float(abs(J).sum(axis=0).max())
     inv1 = float(onenormest(inv)) if n > 4 else float(np.abs(lu.solve(np.eye(n))).sum(axis=0).max())
@@ -147,8 +248,11 @@ def dense(A: Any) -> Array:
 
 
 def bordered(Fu: Any, Fp: Array, row: Array) -> Any:
-    """The (n+1) x (n+1) matrix [[F_u, F_p], [row]]: dense, or sparse (CSC) when F_u is sparse."""
+    """The (n+1) x (n+1) matrix [[F_u, F_p], [row]]: dense, or sparse (CSC) when F_u is sparse, or
+    ``Fu.bordered(Fp, row)`` when F_u offers it (module docstring)."""
     n = Fp.size
+    if hasattr(Fu, "bordered"):
+        return Fu.bordered(Fp, row)
     if hasattr(Fu, "tocsc"):
         from scipy.sparse import bmat, csc_matrix
 
@@ -161,12 +265,15 @@ def bordered(Fu: Any, Fp: Array, row: Array) -> Any:
     return J
 
 
-def factor(J: Any, *, equilibrate: bool = False) -> Factored | SparseFactored | None:
+def factor(J: Any, *, equilibrate: bool = False) -> Factored | SparseFactored | BandFactored | None:
     """LU of the square matrix J, or None when J is singular to working precision (a zero pivot or a
     reciprocal condition number below n eps) or not finite.  A sparse J is factored by SuperLU
-    (:class:`SparseFactored`)."""
+    (:class:`SparseFactored`), a J with ``factor_structured`` by that (module docstring)."""
     from scipy.linalg import LinAlgWarning, get_lapack_funcs, lu_factor
 
+    if hasattr(J, "factor_structured"):
+        out: Factored | SparseFactored | BandFactored | None = J.factor_structured(equilibrate)
+        return out
     if hasattr(J, "tocsc"):
         return _factor_sparse(J, equilibrate)
     if not np.all(np.isfinite(J)):

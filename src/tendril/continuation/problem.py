@@ -38,7 +38,9 @@ class ContinuationProblem:
 
     ``residual(u, p)`` returns F (shape (n,)); ``jacobian(u, p)`` returns (F_u, F_p) of shapes (n, n)
     and (n,) (None: finite differences, ``fd`` = "central" or "forward"; F_u may be a
-    ``scipy.sparse`` matrix: the linear systems are then solved by sparse LU, SuperLU); ``monitor(u, p)`` returns
+    ``scipy.sparse`` matrix: the linear systems are then solved by sparse LU, SuperLU; or an object
+    that factors its own bordered matrices, with ``shape``, ``toarray()``, ``bordered(F_p, row)`` and
+    ``factor_structured(equilibrate)``, :mod:`tendril.continuation.newton`); ``monitor(u, p)`` returns
     the quantities recorded at each point of a branch (a mapping name -> float); ``parameter`` names
     p in tables and messages; ``member(u, p)`` builds a solution object of the caller's own kind,
     on demand (``branch[i]``).
@@ -74,16 +76,19 @@ class ContinuationProblem:
     def derivatives(self, u: Array, p: float, F0: Array | None = None) -> tuple[Any, Array]:
         """(F_u, F_p) at (u, p): from ``jacobian`` or by finite differences (``F0`` = F(u, p) saves
         one evaluation for forward differences).  A sparse F_u (any ``scipy.sparse`` matrix or
-        array) is returned as a CSC matrix; otherwise F_u is a dense array."""
+        array) is returned as a CSC matrix, a structured one (with ``bordered``) as it is; otherwise
+        F_u is a dense array."""
         n = u.size
         if self.jacobian is not None:
             Fu_raw, Fp_raw = self.jacobian(u, float(p))
             if _is_sparse(Fu_raw):  # kept sparse (CSC): the corrector then factors by SuperLU
                 Fu = Fu_raw.tocsc().astype(float)
+            elif hasattr(Fu_raw, "bordered"):  # it factors its own bordered matrices (newton.py)
+                Fu = Fu_raw
             else:
                 Fu = np.asarray(Fu_raw, dtype=float)
             Fp = np.asarray(Fp_raw, dtype=float).reshape(-1)
-            if Fu.shape != (n, n) or Fp.shape != (n,):
+            if tuple(Fu.shape) != (n, n) or Fp.shape != (n,):
                 raise ParameterError(f"jacobian(u, p) returned shapes {Fu.shape} and {Fp.shape}; expected "
                                      f"({n}, {n}) and ({n},)")
             return Fu, Fp

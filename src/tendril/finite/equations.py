@@ -8,6 +8,7 @@ Interface (for :mod:`tendril.continuation` and for the branch code of this packa
     r = eq.residual(u, p)              # (n,), n = 13 (M + 1)
     Fu, Fp = eq.jacobian(u, p)         # dense (n, n) and (n,), analytic
     Fu, Fp = eq.sparse_jacobian(u, p)  # the same with Fu a scipy.sparse CSC matrix
+    Fu, Fp = eq.block_jacobian(u, p)   # the same with Fu a BlockJacobian (its blocks; banded palc)
     eq.problem_for_continuation()      # a tendril.continuation.ContinuationProblem (parameter "z",
                                        # "tension" or "rotation"; monitor: z, tension, rotation,
                                        # torque, max_curvature)
@@ -29,6 +30,18 @@ conditions at s = L of :class:`tendril.numerics.bc.ClampedEnds` with the control
   p -> straight(p), losing stability at the critical tensions (:func:`~tendril.finite.critical_tensions`);
 * ``"rotation"``: p = n, the end rotation in turns, at fixed ``z``; the axial end moment is the
   monitored ``torque``.
+
+F_u is block bidiagonal, and the continuation factors its bordered matrices [[F_u, F_p], [w^T]]
+banded (:class:`BlockJacobian`): the dense row w . (x, p) = r is carried along the nodes by running
+sums sigma_0 = w_0 . x_0, sigma_k = sigma_{k-1} + w_k . x_k and the last equation sigma_M + w_p p = r,
+one more unknown and equation per node.  Ordered node by node, (x_k, sigma_k) with the rows of the
+left clamp, sigma_0, then per segment the 13 defects and sigma_{k+1}, then the right clamp (with p
+last) and the border row, that system is banded (20 sub-, 12 super-diagonals) and is factored by
+LAPACK gbtrf with partial pivoting (:func:`tendril.continuation.newton.factor_banded`): O(n) work in
+place of the O(n^3) of the dense LU, with pivoting across the segments (no condensation
+x_{k+1} = G_k x_k, which would grow like the product of the G_k).  The sums are a unit lower
+bidiagonal block, so its elimination leaves J exactly and det(augmented) = det J times the parities
+of the two orderings (:class:`_BandLayout`).
 
 Solutions are independent of the control: the same u is a solution of the "z" equations at
 p = x3(L) and of the "tension" equations at p = n3(L) (switch with :meth:`ClampedEquations.value_of`).
@@ -53,7 +66,8 @@ if TYPE_CHECKING:
     from ..continuation import ContinuationProblem
     from .solution import ClampedSolution
 
-__all__ = ["ClampedEquations", "default_mesh", "shooting_nodes", "MESH_STEP", "SEGMENT_GROWTH", "SPARSE_SIZE"]
+__all__ = ["ClampedEquations", "BlockJacobian", "default_mesh", "shooting_nodes", "MESH_STEP", "SEGMENT_GROWTH",
+           "SPARSE_SIZE"]
 
 #: mesh step in units of 1/rate, rate = max(K, |tau0|, the largest rate of the straight state)
 MESH_STEP = 0.3
@@ -209,6 +223,16 @@ class ClampedEquations:
         Fp[n - 6:] = bc.right_dp(nodes[-1])
         return csc_matrix((data, (rows, cols)), shape=(n, n)), Fp
 
+    def block_jacobian(self, u: NDArray, p: float) -> tuple[BlockJacobian, NDArray]:
+        """:meth:`jacobian` with F_u as its blocks (:class:`BlockJacobian`: palc factors its
+        bordered matrices banded)."""
+        nodes = np.asarray(u, dtype=float).reshape(-1, 13)
+        _, _, Gs = self._shoot(u)
+        bc = self.bc(p)
+        Fp = np.zeros(self.size)
+        Fp[self.size - 6:] = bc.right_dp(nodes[-1])
+        return BlockJacobian(bc.left(nodes[0])[1], Gs, bc.right(nodes[-1])[1]), Fp
+
     def _pattern(self) -> tuple[NDArray, NDArray]:
         """Row and column indices of the entries of F_u in the order of :meth:`sparse_jacobian`."""
         if self._pat is None:
@@ -277,12 +301,164 @@ class ClampedEquations:
         rot = float(p) if self.control == "rotation" else self.rotation
         return make_solution(self.problem, self.s, self.mesh_values(u), rotation=rot, **kw)
 
-    def problem_for_continuation(self) -> ContinuationProblem:
+    def problem_for_continuation(self, *, banded: bool = True) -> ContinuationProblem:
         """This problem as a :class:`tendril.continuation.ContinuationProblem` (members:
-        :meth:`unpack`), with the sparse F_u (:meth:`sparse_jacobian`, SuperLU in the corrector) from
-        :data:`SPARSE_SIZE` unknowns on, the dense one below."""
+        :meth:`unpack`), with F_u as its blocks (:meth:`block_jacobian`: banded LU of the bordered
+        matrices, module docstring), or with ``banded`` False the sparse F_u
+        (:meth:`sparse_jacobian`, SuperLU in the corrector) from :data:`SPARSE_SIZE` unknowns on
+        and the dense one below."""
         from ..continuation import ContinuationProblem
 
-        jac = self.sparse_jacobian if self.size >= SPARSE_SIZE else self.jacobian
+        jac: Callable[[NDArray, float], tuple[Any, NDArray]]
+        if banded:
+            jac = self.block_jacobian
+        else:
+            jac = self.sparse_jacobian if self.size >= SPARSE_SIZE else self.jacobian
         return ContinuationProblem(self.residual, jac, monitor=self.monitor, parameter=self.control,
                                    member=self.unpack)
+
+
+class _BandLayout:
+    """Where the entries of the augmented bordered system (module docstring) of M segments lie in
+    LAPACK band storage, and how its rows and columns map to those of J = [[F_u, F_p], [w^T]].
+
+    Unknowns, node by node: x_k (13) at columns 14 k .. 14 k + 12, sigma_k at 14 k + 13, p at
+    14 (M + 1).  Rows: the left clamp 0..6, sigma_k's row 7 + 14 k, segment k's defects
+    8 + 14 k .. 8 + 14 k + 12, the right clamp 8 + 14 M .. 13 + 14 M, the border row 14 (M + 1)."""
+
+    def __init__(self, M: int, m: int = 13, a: int = 7) -> None:
+        self.M, self.m, self.a = M, m, a
+        b, s, n = m - a, m + 1, m * (M + 1)
+        self.N = N = s * (M + 1) + 1
+        k, r, c = np.arange(M), np.arange(m), np.arange(m)
+        kk = np.arange(M + 1)
+        defect = a + 1 + s * k[:, None] + r[None, :]  # (M, m) rows of the defects
+        right = a + 1 + s * M + np.arange(b)
+        aux = a + s * kk  # sigma_k's rows
+        groups = [  # (rows, cols) in the order of the data of :meth:`values`
+            np.meshgrid(np.arange(a), c, indexing="ij"),
+            (np.broadcast_to(defect[:, :, None], (M, m, m)), np.broadcast_to((s * k[:, None, None] + c), (M, m, m))),
+            (defect, s * (k[:, None] + 1) + r[None, :]),
+            np.meshgrid(right, s * M + c, indexing="ij"),
+            (right, np.full(b, N - 1)),
+            (aux, s * kk + m),
+            (aux[1:], s * kk[1:] - 1),
+            (np.broadcast_to(aux[:, None], (M + 1, m)), s * kk[:, None] + c[None, :]),
+            (np.array([N - 1]), np.array([s * M + m])),
+            (np.array([N - 1]), np.array([N - 1])),
+        ]
+        rows = np.concatenate([np.ravel(g[0]) for g in groups])
+        cols = np.concatenate([np.ravel(g[1]) for g in groups])
+        self.band = (int(np.max(rows - cols)), int(np.max(cols - rows)))
+        kl, ku = self.band
+        self.flat = (kl + ku + rows - cols) * N + cols
+        self.shape = (2 * kl + ku + 1, N)
+        jrows = np.concatenate([np.arange(a), defect.ravel(), right, [N - 1]])
+        jcols = np.concatenate([(s * kk[:, None] + c[None, :]).ravel(), [N - 1]])
+        self.maps = (jrows, jcols)
+        from ..continuation.newton import permutation_sign
+
+        # det A = det(P_r) det(P_c) det [[D J-part, .], [., sums]], and the sums' block has det 1
+        self.order_sign = permutation_sign(np.concatenate([jrows, aux])) * \
+            permutation_sign(np.concatenate([jcols, s * kk + m]))
+        assert jrows.size == n + 1 == jcols.size
+
+
+_LAYOUTS: dict[int, _BandLayout] = {}
+
+
+def _layout(M: int) -> _BandLayout:
+    if M not in _LAYOUTS:
+        _LAYOUTS[M] = _BandLayout(M)
+    return _LAYOUTS[M]
+
+
+class BlockJacobian:
+    """F_u of :class:`ClampedEquations` by its blocks: the ``left`` clamp rows (7 x 13) on node 0,
+    per segment k the rows [G_k, -I] on nodes k, k + 1 (``G``: (M, 13, 13)), the ``right`` clamp
+    rows (6 x 13) on the last node.  ``toarray()`` (and ``numpy.asarray``) is the dense matrix of
+    :meth:`ClampedEquations.jacobian`; ``bordered(Fp, row)`` the bordered matrix of the
+    continuation, factored banded (module docstring)."""
+
+    def __init__(self, left: NDArray, G: NDArray, right: NDArray) -> None:
+        self.left, self.G, self.right = left, G, right
+        n = 13 * (G.shape[0] + 1)
+        self.shape = (n, n)
+
+    def toarray(self) -> NDArray:
+        n, M = self.shape[0], self.G.shape[0]
+        J = np.zeros((n, n))
+        J[:7, :13] = self.left
+        for k in range(M):
+            r = 7 + 13 * k
+            J[r:r + 13, 13 * k:13 * k + 13] = self.G[k]
+            J[r:r + 13, 13 * k + 13:13 * k + 26] -= np.eye(13)
+        J[n - 6:, n - 13:] = self.right
+        return J
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> NDArray:
+        return self.toarray() if dtype is None else self.toarray().astype(dtype)
+
+    def factor_structured(self, equilibrate: bool) -> Any:
+        """F_u alone (natural continuation): the dense LU."""
+        from ..continuation.newton import factor
+
+        return factor(self.toarray(), equilibrate=equilibrate)
+
+    def bordered(self, Fp: NDArray, row: NDArray) -> _Bordered:
+        return _Bordered(self, np.asarray(Fp, dtype=float), np.asarray(row, dtype=float))
+
+
+class _Bordered:
+    """[[F_u, F_p], [row]] for a :class:`BlockJacobian` F_u: ``toarray()``, and
+    ``factor_structured`` by the banded LU of the augmented system (module docstring); the dense LU
+    where F_p is not confined to the right clamp's rows."""
+
+    def __init__(self, Fu: BlockJacobian, Fp: NDArray, row: NDArray) -> None:
+        self.Fu, self.Fp, self.row = Fu, Fp, row
+        self.shape = (Fp.size + 1, Fp.size + 1)
+
+    def toarray(self) -> NDArray:
+        from ..continuation.newton import bordered
+
+        return np.asarray(bordered(self.Fu.toarray(), self.Fp, self.row))
+
+    def factor_structured(self, equilibrate: bool) -> Any:
+        from ..continuation.newton import factor, factor_banded
+
+        n, Fu = self.Fp.size, self.Fu
+        if np.any(self.Fp[:n - 6]):
+            return factor(self.toarray(), equilibrate=equilibrate)
+        lay = _layout(Fu.G.shape[0])
+        scale = self.row_scale() if equilibrate else np.ones(n + 1)
+        if scale is None:
+            return None
+        ab, norm1 = self.band_storage(lay, scale)
+        return factor_banded(ab, lay.band, lay.maps, lay.order_sign, norm1, scale)
+
+    def row_scale(self) -> NDArray | None:
+        """1 / max |row| of each row of J (its row equilibration, as the dense corrector's), or None
+        for a zero row."""
+        Fu, FpR = self.Fu, self.Fp[-6:]
+        top = np.concatenate([np.max(np.abs(Fu.left), axis=1), np.maximum(np.max(np.abs(Fu.G), axis=2), 1.0).ravel(),
+                              np.maximum(np.max(np.abs(Fu.right), axis=1), np.abs(FpR)), [np.max(np.abs(self.row))]])
+        if not np.all(top > 0.0):  # a zero row (or NaN: then the factorisation says not finite)
+            return None if np.any(top == 0.0) else np.full(top.size, np.nan)
+        return np.asarray(1.0 / top)
+
+    def band_storage(self, lay: _BandLayout, scale: NDArray) -> tuple[NDArray, float]:
+        """The augmented matrix of D J in band storage, and ||D J||_1."""
+        Fu, M, n = self.Fu, self.Fu.G.shape[0], self.Fp.size
+        dl, dd, dr, d = scale[:7], scale[7:n - 6].reshape(M, 13), scale[n - 6:n], scale[n]
+        left, G, right = Fu.left * dl[:, None], Fu.G * dd[:, :, None], Fu.right * dr[:, None]
+        FpR, w = self.Fp[-6:] * dr, d * self.row
+        data = np.concatenate([left.ravel(), G.ravel(), -dd.ravel(), right.ravel(), FpR, np.ones(M + 1),
+                               -np.ones(M), -w[:n], [1.0, w[n]]])
+        ab = np.zeros(lay.shape)
+        ab.flat[lay.flat] = data
+        cs = np.abs(w[:n]).reshape(M + 1, 13)
+        cs[0] += np.abs(left).sum(axis=0)
+        cs[:M] += np.abs(G).sum(axis=1)
+        cs[1:] += dd
+        cs[M] += np.abs(right).sum(axis=0)
+        return ab, float(max(np.max(cs), np.abs(FpR).sum() + abs(w[n])))
