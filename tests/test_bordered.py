@@ -167,8 +167,9 @@ def test_problem_for_continuation_offers_the_blocks():
     u = eq.straight(1.0)
     Fu, Fp = eq.problem_for_continuation().derivatives(u, eq.problem.L)
     assert isinstance(Fu, BlockJacobian)
-    Jd, Fpd = eq.jacobian(u, eq.problem.L)
-    assert np.array_equal(Fu.toarray(), Jd) and np.array_equal(Fp, Fpd)
+    S, Fps = eq.sparse_jacobian(u, eq.problem.L)  # assembled on its own, from the same blocks
+    Jd = S.toarray()
+    assert np.array_equal(Fu.toarray(), Jd) and np.array_equal(Fp, Fps)
     Fu2, _ = eq.problem_for_continuation(banded=False).derivatives(u, eq.problem.L)
     assert isinstance(Fu2, np.ndarray)
     # the straight state under "z": F_u is singular (a line of solutions), the bordered matrix is not

@@ -174,9 +174,15 @@ def test_straight_limit_and_unreachable_tension():
 
 
 def test_failure_is_a_convergence_error_with_a_status(one):
-    with pytest.raises(ConvergenceError) as e:
-        solve_clamped(P2, z=0.05 * P2.L, guess=one, max_refine=0)
-    assert not e.value.status.ok
+    """Too far from the guess: from its mesh values alone (z = 0.05 L; from its first-order
+    prediction that state is reached, measured) and from both the prediction and, when that fails,
+    the mesh values (z = 0.02 L)."""
+    from tendril.finite.solution import make_solution
+
+    for z, guess in [(0.05, make_solution(P2, one.s, one.Y)), (0.02, one)]:
+        with pytest.raises(ConvergenceError) as e:
+            solve_clamped(P2, z=z * P2.L, guess=guess, max_refine=0)
+        assert not e.value.status.ok
 
 
 def test_symmetric_state_has_opposite_helices_and_a_thickness(one):
@@ -290,3 +296,64 @@ def test_branch_tangents_from_the_corrector_are_the_tangents_at_the_points(monke
         t_exact, fold_exact, bp_exact = pm._tangent(tracer.problem, tracer.norm, x, border)
         assert np.max(np.abs(t_got - t_exact)) <= 1e-5 * np.max(np.abs(t_exact))
         assert np.sign(fold) == np.sign(fold_exact) and np.sign(bp) == np.sign(bp_exact)
+
+
+def test_first_order_prediction_gives_the_plain_solution(one):
+    """A solution carries dY/dz (one back substitution with the factored Jacobian of its last
+    Newton step); solve_clamped from it as a guess starts at Y + dz dY/dz.  The same neighbour
+    without its tangent (rebuilt from its mesh values) gives the same solution, in more Newton
+    iterations."""
+    from tendril.finite.solution import make_solution
+
+    assert one.tangent is not None and one.tangent.ends.control == "z"
+    z = one.z - 0.01 * P2.L
+    predicted = solve_clamped(P2, z=z, guess=one)
+    plain_guess = make_solution(P2, one.s, one.Y)
+    assert plain_guess.tangent is None
+    plain = solve_clamped(P2, z=z, guess=plain_guess)
+    assert np.array_equal(predicted.s, plain.s)
+    assert np.max(np.abs(predicted.Y - plain.Y)) <= 1e-10
+    for sol in (predicted, plain):
+        d = sol.diagnostics
+        assert d.bc_residual <= 1e-10 and d.norm_drift <= 1e-10 and d.error_estimate <= 0.25e-10
+    assert predicted.diagnostics.iterations < plain.diagnostics.iterations
+
+
+@pytest.mark.parametrize("control", ["z", "tension"])
+def test_tangent_is_the_derivative_of_the_solution(one, control):
+    """dY/dp of the carried tangent against central differences of solves at p +- h and p +- h/2 on
+    the same mesh, with one Richardson step (error O(h^4) + solve error / h)."""
+    base = one if control == "z" else solve_clamped(P2, tension=one.tension, guess=one)
+    p0 = base.z if control == "z" else base.tension
+    fd = _derivative(lambda d: np.asarray(solve_clamped(P2, guess=base, **{control: p0 + d}).Y), 2e-3)
+    assert base.tangent is not None and base.tangent.ends.control == control
+    # measured: 1.4e-12 (z, |dY/dz| <= 1), 2.6e-9 (tension, |dY/dT| = 17)
+    assert np.max(np.abs(base.tangent.dY - fd)) <= 1e-8 * max(1.0, float(np.max(np.abs(fd))))
+
+
+def test_one_step_coarse_estimate_is_the_converged_one(one):
+    """The second-mesh solve stops after one Newton step when the quadratic bound (a margin times
+    the constant observed on the fine mesh) times the step squared is below 1e-3 tol: its
+    solution agrees with the coarse solve iterated to the plain stopping rule."""
+    from tendril.finite.solve import _coarse_guess, _coarse_solve
+    from tendril.numerics.bc import ClampedEnds
+    from tendril.numerics.collocation import ClampedSystem, solve_collocation
+
+    bc = ClampedEnds("z", z=one.z - 0.01 * P2.L)  # a neighbour's fine solve: a few Newton steps
+    fine = solve_collocation(ClampedSystem(ROD), bc, one.s, lambda x: one.state(x), tol=1e-10)
+    assert fine.iterations >= 3 and math.isfinite(fine.newton_constant) and fine.newton_constant > 0
+    quick = _coarse_solve(P2, bc, fine, 1e-10)
+    full = solve_collocation(ClampedSystem(ROD), bc, one.s[::2], _coarse_guess(P2, one.s, np.asarray(fine.Y)),
+                             tol=1e-10)
+    assert quick.iterations == 1 < full.iterations
+    # both within 1e-3 tol of the coarse discrete solution (measured apart: 5.9e-14, rounding)
+    assert np.max(np.abs(quick.Y - full.Y)) <= 2e-13
+
+
+def test_given_stages_of_the_wrong_shape_are_a_parameter_error(one):
+    from tendril.numerics.bc import ClampedEnds
+    from tendril.numerics.collocation import ClampedSystem, solve_collocation
+
+    with pytest.raises(ParameterError, match="stages"):
+        solve_collocation(ClampedSystem(ROD), ClampedEnds("z", z=one.z), one.s, lambda x: one.state(x), tol=1e-10,
+                          stages=np.zeros((3, 4, 13)))

@@ -134,9 +134,9 @@ class BandFactored:
         from scipy.linalg.lapack import dgbtrs
 
         put, get = (self.cols, self.rows) if transpose else (self.rows, self.cols)
-        z = np.zeros((self.lu.shape[1], 1))
-        z[put, 0] = b
-        x, _ = dgbtrs(self.lu, self.band[0], self.band[1], z, self.piv, trans=1 if transpose else 0,
+        z = np.zeros(self.lu.shape[1])
+        z[put] = b
+        x, _ = dgbtrs(self.lu, self.band[0], self.band[1], z[:, None], self.piv, trans=1 if transpose else 0,
                       overwrite_b=True)
         return np.asarray(x[get, 0], dtype=float)
 

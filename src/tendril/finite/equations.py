@@ -73,9 +73,11 @@ __all__ = ["ClampedEquations", "BlockJacobian", "default_mesh", "shooting_nodes"
 MESH_STEP = 0.3
 #: a shooting segment spans about this many units of 1/rate (growth ~ e^4 per segment)
 SEGMENT_GROWTH = 4.0
-#: from this many unknowns on the continuation factors the sparse F_u (measured, K = 1, Gamma = 0.75:
-#: a bordered factorisation costs 1.7 ms dense and 8.6 ms sparse for 10 turns, 247 unknowns;
-#: 37 and 23 ms for 25 turns, 585; 132 and 77 ms for 50 turns, 1144)
+#: with ``problem_for_continuation(banded=False)``: from this many unknowns on the continuation
+#: factors the sparse F_u (measured, K = 1, Gamma = 0.75: a bordered factorisation costs 1.7 ms dense
+#: and 8.6 ms sparse for 10 turns, 247 unknowns; 37 and 23 ms for 25 turns, 585; 132 and 77 ms for
+#: 50 turns, 1144; December 2026, one BLAS thread, medians: dense 1.2, 8.4, 40 ms, sparse 2.0, 5.1,
+#: 14 ms, and the banded factorisation of the default, with its condition estimate, 0.27, 0.50, 0.81 ms)
 SPARSE_SIZE = 500
 
 
@@ -192,20 +194,8 @@ class ClampedEquations:
     def jacobian(self, u: NDArray, p: float) -> tuple[NDArray, NDArray]:
         """(F_u, F_p), dense, from the Gauss step derivatives (exact derivatives of the discrete
         equations)."""
-        nodes = np.asarray(u, dtype=float).reshape(-1, 13)
-        _, _, Gs = self._shoot(u)
-        bc = self.bc(p)
-        n, M = self.size, self.first.size - 1
-        J = np.zeros((n, n))
-        J[:7, :13] = bc.left(nodes[0])[1]
-        for k in range(M):
-            r = 7 + 13 * k
-            J[r:r + 13, 13 * k:13 * k + 13] = Gs[k]
-            J[r:r + 13, 13 * k + 13:13 * k + 26] -= np.eye(13)
-        J[n - 6:, n - 13:] = bc.right(nodes[-1])[1]
-        Fp = np.zeros(n)
-        Fp[n - 6:] = bc.right_dp(nodes[-1])
-        return J, Fp
+        Fu, Fp = self.block_jacobian(u, p)
+        return Fu.toarray(), Fp
 
     def sparse_jacobian(self, u: NDArray, p: float) -> tuple[Any, NDArray]:
         """:meth:`jacobian` with F_u as a ``scipy.sparse`` CSC matrix (block bidiagonal: the
@@ -455,7 +445,7 @@ class _Bordered:
         data = np.concatenate([left.ravel(), G.ravel(), -dd.ravel(), right.ravel(), FpR, np.ones(M + 1),
                                -np.ones(M), -w[:n], [1.0, w[n]]])
         ab = np.zeros(lay.shape)
-        ab.flat[lay.flat] = data
+        ab.reshape(-1)[lay.flat] = data  # a view: ab is contiguous
         cs = np.abs(w[:n]).reshape(M + 1, 13)
         cs[0] += np.abs(left).sum(axis=0)
         cs[:M] += np.abs(G).sum(axis=1)

@@ -42,7 +42,7 @@ from .problem import ClampedRod
 if TYPE_CHECKING:
     from ..geometry.thickness import SelfIntersection, Thickness
 
-__all__ = ["ClampedSolution", "ClampedDiagnostics", "make_solution", "SOLUTION_KEYS"]
+__all__ = ["ClampedSolution", "ClampedDiagnostics", "ClampedTangent", "make_solution", "SOLUTION_KEYS"]
 
 #: the keys of :meth:`ClampedSolution.to_dict` (scalars), in order
 SOLUTION_KEYS = ("K", "Lambda", "Gamma", "tau0", "L", "turns", "z", "T", "rotation", "torque", "perversions",
@@ -72,9 +72,42 @@ class ClampedDiagnostics:
 
 
 @dataclass(frozen=True, eq=False)
+class ClampedTangent:
+    """The derivative of a collocation solution with respect to its control parameter (the implicit
+    function theorem on the discrete equations, from the factored Jacobian of the last Newton step:
+    :meth:`tendril.numerics.collocation.BandLinearisation.sensitivity`): the clamps ``ends`` it was
+    solved for (their ``control`` and ``value``), the Gauss stage derivatives ``stages`` (N, 4, 13)
+    of the solution, and dY/dp (N+1, 13) and dK/dp (N, 4, 13).  Read-only arrays."""
+
+    ends: ClampedEnds
+    stages: NDArray
+    dY: NDArray
+    dstages: NDArray
+
+    def __post_init__(self) -> None:
+        for name in ("stages", "dY", "dstages"):
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    def predict(self, Y: NDArray, ends: ClampedEnds) -> tuple[NDArray, NDArray] | None:
+        """The first-order prediction (Y + dp dY/dp, K + dp dK/dp) of the solution for the clamps
+        ``ends``, dp = ends.value - self.ends.value, when only the control parameter differs (else None)."""
+        mine = (self.ends.control, self.ends.z, self.ends.tension, self.ends.rotation)
+        theirs = (ends.control, ends.z, ends.tension, ends.rotation)
+        k = ("z", "tension", "rotation").index(ends.control) + 1
+        if mine[0] != theirs[0] or mine[1:k] + mine[k + 1:] != theirs[1:k] + theirs[k + 1:]:
+            return None
+        dp = ends.value - self.ends.value
+        return np.asarray(Y) + dp * self.dY, self.stages + dp * self.dstages
+
+
+@dataclass(frozen=True, eq=False)
 class ClampedSolution(RodSolution):
     """An equilibrium of the clamped rod ``problem`` with the end frame rotated by 2 pi ``rotation``
-    about e3: mesh ``s`` of [0, L] and the 13-component state ``Y`` on it (read-only)."""
+    about e3: mesh ``s`` of [0, L] and the 13-component state ``Y`` on it (read-only), and where the
+    solver had its factored Jacobian, the ``tangent`` dY/dp (the first-order predictor of
+    :func:`~tendril.finite.solve_clamped` from this solution as a guess; None otherwise)."""
 
     problem: ClampedRod
     s: NDArray
@@ -82,6 +115,7 @@ class ClampedSolution(RodSolution):
     rotation: float
     diagnostics: ClampedDiagnostics
     _stage_cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    tangent: ClampedTangent | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("s", "Y"):
@@ -309,7 +343,7 @@ class ClampedSolution(RodSolution):
 
 def make_solution(problem: ClampedRod, s: NDArray, Y: NDArray, *, rotation: float = 0.0,
                   error_estimate: float = math.nan, collocation_residual: float = math.nan,
-                  iterations: int = 0) -> ClampedSolution:
+                  iterations: int = 0, tangent: ClampedTangent | None = None) -> ClampedSolution:
     """A :class:`ClampedSolution` from mesh values, with its diagnostics computed."""
     Y = np.asarray(Y, dtype=float)
     rod = problem.rod
@@ -325,4 +359,4 @@ def make_solution(problem: ClampedRod, s: NDArray, Y: NDArray, *, rotation: floa
     drift = float(np.max(np.ptp(FM, axis=0)))
     diag = ClampedDiagnostics(bc_res, float(collocation_residual), norm_drift, wrench, drift, float(error_estimate),
                               int(s.size - 1), int(iterations))
-    return ClampedSolution(problem, s, Y, float(rotation), diag)
+    return ClampedSolution(problem, s, Y, float(rotation), diag, tangent=tangent)

@@ -13,6 +13,17 @@ Newton's method on the full collocation system and estimates the discretisation 
 solution on every other mesh point (refining the mesh until the estimate is below tol / 4, with
 the local error equidistributed over the new mesh: :func:`equidistributed_mesh`).  With
 a guess it does the last step only, from the guess.
+
+Every solution carries its tangent dY/dp, p its control parameter (:class:`ClampedTangent`: the
+implicit function theorem on the discrete equations, one back substitution with the band factors
+of the last Newton step).  From a guess on the same problem and mesh that differs only in the
+value of the same control, Newton starts from the first-order prediction Y + (p - p0) dY/dp with
+the predicted Gauss stages (on a 10-turn rod from z = 0.61 L to 0.6 L: 0.018 from the solution
+where the neighbour itself is 0.63 away, three Newton steps instead of four), and from the guess
+itself if that fails (near a fold in p).  The second mesh starts from the fine solution, within
+the coarse discretisation error, and stops after one step when the quadratic bound
+NEWTON_MARGIN max(C, 1) step^2 (C the constant observed on the fine mesh) is below 1e-3 tol
+(:func:`_coarse_solve`).
 """
 
 from __future__ import annotations
@@ -27,11 +38,11 @@ from numpy.typing import NDArray
 from .._validate import ConvergenceError, ParameterError, Status, check_int, check_real
 from ..model import clamped as cm
 from ..numerics.bc import ClampedEnds
-from ..numerics.collocation import SAFETY, ClampedSystem, cubic_hermite, solve_collocation
+from ..numerics.collocation import SAFETY, BVPSolution, ClampedSystem, cubic_hermite, solve_collocation
 from .equations import ClampedEquations, default_mesh
 from .linear import TRANSVERSE, critical_tensions
 from .problem import ClampedRod
-from .solution import ClampedSolution, make_solution
+from .solution import ClampedSolution, ClampedTangent, make_solution
 
 if TYPE_CHECKING:
     from ..continuation import Branch, PALCSettings
@@ -178,7 +189,8 @@ def solve_clamped(problem: ClampedRod, *, z: float | None = None, tension: float
     Other arguments: ``tol`` (Newton and error-estimate tolerance), ``intervals`` (the first mesh,
     even), ``max_refine`` (mesh refinements for the error estimate), ``estimate`` (False: Newton on
     the first mesh only, no second mesh, ``error_estimate`` NaN; about half the time, for stepping
-    along a branch whose mesh was certified once).
+    along a branch whose mesh was certified once).  A ClampedSolution guess with a ``tangent`` for
+    the same control (module docstring) starts Newton from its first-order prediction.
 
     Raises :class:`ParameterError` for bad input and :class:`ConvergenceError` (with its
     :class:`~tendril.Status`) when Newton's method or the error estimate fails.
@@ -211,11 +223,13 @@ def solve_clamped(problem: ClampedRod, *, z: float | None = None, tension: float
         f = _guess_function(problem, guess)
     bc = ClampedEnds(control, z=value if control == "z" else (z_fixed or 0.0),
                      tension=value if control == "tension" else 0.0, rotation=rot)
+    start = _prediction(problem, guess, bc, s) if intervals is None else None
     if estimate:
-        sol = _solve_refined(problem, bc, s, f, rot, tol, max_refine)
+        sol = _solve_refined(problem, bc, s, f, rot, tol, max_refine, start)
     else:
-        s1, Y1, it, res, _, _ = newton_clamped(problem, bc, s, f, tol=tol)
-        sol = make_solution(problem, s1, Y1, rotation=rot, collocation_residual=res, iterations=it)
+        fine = _fine_solve(problem, bc, s, f, tol, start)
+        sol = make_solution(problem, fine.s, fine.Y, rotation=rot, collocation_residual=fine.residual,
+                            iterations=fine.iterations, tangent=_tangent(bc, fine))
     if guess is None and sol.perversions != perversions:
         raise ConvergenceError(
             f"the branch of {perversions} perversion(s) from the straight rod does not reach {control} = "
@@ -283,27 +297,86 @@ def equidistributed_mesh(s: NDArray, local_error: NDArray, intervals: int) -> ND
     return np.interp(np.linspace(0.0, cum[-1], intervals + 1), cum, s)
 
 
+#: the factor on the quadratic convergence constant measured on the fine mesh that bounds the
+#: coarse mesh's (the same equations, half the intervals) in the one-step stopping rule
+NEWTON_MARGIN = 100.0
+
+
+def _prediction(problem: ClampedRod, guess: Any, bc: ClampedEnds, s: NDArray
+                ) -> tuple[Callable[[NDArray], NDArray], NDArray] | None:
+    """The first-order predictor from a guess that carries its tangent on the same mesh
+    (:meth:`ClampedTangent.predict`): (mesh-value guess, first stages), or None."""
+    if not (isinstance(guess, ClampedSolution) and guess.tangent is not None and guess.problem == problem
+            and guess.s is s):
+        return None
+    pred = guess.tangent.predict(guess.Y, bc)
+    if pred is None or not (np.all(np.isfinite(pred[0])) and np.all(np.isfinite(pred[1]))):
+        return None
+    return _hermite(problem, s, pred[0]), pred[1]
+
+
+def _fine_solve(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callable[[NDArray], NDArray],
+                tol: float, start: tuple[Callable[[NDArray], NDArray], NDArray] | None) -> BVPSolution:
+    """Newton on the mesh s from the first-order prediction ``start`` when there is one, and from
+    ``guess`` if there is none or Newton fails from it (near a fold in the control the tangent is
+    large and the prediction can be worse than the neighbour itself)."""
+    system = ClampedSystem(problem.rod)
+    if start is not None:
+        try:
+            return solve_collocation(system, bc, s, start[0], tol=tol, stages=start[1])
+        except ConvergenceError:
+            pass
+    return solve_collocation(system, bc, s, guess, tol=tol)
+
+
+def _tangent(bc: ClampedEnds, sol: BVPSolution) -> ClampedTangent | None:
+    """dY/dp of a converged collocation solution for its clamps' control parameter (None without
+    the factored Jacobian)."""
+    if sol.linearisation is None or sol.stages is None:
+        return None
+    dY, dK = sol.linearisation.sensitivity(bc.right_dp(np.asarray(sol.Y[-1])))
+    return ClampedTangent(bc, sol.stages, dY, dK)
+
+
+def _coarse_solve(problem: ClampedRod, bc: ClampedEnds, fine: BVPSolution, tol: float) -> BVPSolution:
+    """Newton on every other point of the fine mesh from the fine solution (its quintic spline:
+    :func:`_coarse_guess`).  The start is within the coarse discretisation error, so the first
+    step is of that size and quadratic convergence leaves C step^2 after it; C is bounded by
+    NEWTON_MARGIN max(C_fine, 1), C_fine the constant observed on the fine mesh (the same equations
+    on twice the intervals), and one step suffices when that bound times step^2 is below 1e-3 tol
+    (:func:`solve_collocation`, ``newton_constant``; measured on a 10-turn rod: C_fine = 0.24,
+    first coarse step 1.5e-9, bound 2e-16)."""
+    C = fine.newton_constant
+    bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
+    return solve_collocation(ClampedSystem(problem.rod), bc, fine.s[::2],
+                             _coarse_guess(problem, np.asarray(fine.s), np.asarray(fine.Y)), tol=tol,
+                             newton_constant=bound)
+
+
 def _solve_refined(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callable[[NDArray], NDArray],
-                   rotation: float, tol: float, max_refine: int) -> ClampedSolution:
-    """Newton on the mesh s and on every other point of it; while the error estimate misses
-    SAFETY tol, a new mesh with more intervals and the local error equidistributed
-    (:func:`equidistributed_mesh`)."""
+                   rotation: float, tol: float, max_refine: int,
+                   start: tuple[Callable[[NDArray], NDArray], NDArray] | None = None) -> ClampedSolution:
+    """Newton on the mesh s (from the first-order prediction ``start`` if given) and on every other
+    point of it; while the error estimate misses SAFETY tol, a new mesh with more intervals and the
+    local error equidistributed (:func:`equidistributed_mesh`)."""
     goal = SAFETY * tol
     est = math.inf
     N = s.size - 1
     for _ in range(max_refine + 1):
-        s1, Y1, it1, res1, _, _ = newton_clamped(problem, bc, s, guess, tol=tol)
-        s2, Y2, it2, _, _, _ = newton_clamped(problem, bc, s[::2], _coarse_guess(problem, s1, Y1), tol=tol)
-        diff = np.max(np.abs(Y2 - Y1[::2]), axis=1) / 255.0
+        fine = _fine_solve(problem, bc, s, guess, tol, start)
+        s1, Y1 = np.asarray(fine.s), np.asarray(fine.Y)
+        coarse = _coarse_solve(problem, bc, fine, tol)
+        diff = np.max(np.abs(coarse.Y - Y1[::2]), axis=1) / 255.0
         est = float(np.max(diff))
         if est <= goal:
-            return make_solution(problem, s1, Y1, rotation=rotation, error_estimate=est, collocation_residual=res1,
-                                 iterations=it1 + it2)
+            return make_solution(problem, s1, Y1, rotation=rotation, error_estimate=est,
+                                 collocation_residual=fine.residual, iterations=fine.iterations + coarse.iterations,
+                                 tangent=_tangent(bc, fine))
         N = 2 * math.ceil(N * max(1.25, 1.1 * (est / goal) ** 0.125) / 2)
         # the local error of each interval of the coarse mesh: the growth of the difference over it
         local = np.abs(np.diff(diff)) + 1e-3 * est
-        s = equidistributed_mesh(s2, local, N)
-        guess = _hermite(problem, s1, Y1)
+        s = equidistributed_mesh(s1[::2], local, N)
+        guess, start = _hermite(problem, s1, Y1), None
     raise ConvergenceError(f"clamped rod: error estimate {est:.3g} above {goal:.3g} = {SAFETY:g} tol after "
                            f"{max_refine} mesh refinements ({N} intervals); loosen tol or raise max_refine",
                            Status.TOLERANCE_NOT_MET)

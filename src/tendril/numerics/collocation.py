@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import ConvergenceError, Status, check_real
+from .._validate import ConvergenceError, ParameterError, Status, check_real
 from ..model import clamped as clamped_model
 from ..model.rod import Rod
 from . import kernels as kn
@@ -36,7 +36,7 @@ from .bc import BoundaryConditions, HeteroclinicHalfOrbit
 from .manifold import Subspaces
 from .system import NUMERICAL_ERRORS, KirchhoffSystem, kernel_params
 
-__all__ = ["BVPSolution", "solve_collocation", "collocate", "solve_half_orbit", "collocate_half_orbit",
+__all__ = ["BVPSolution", "BandLinearisation", "solve_collocation", "collocate", "solve_half_orbit", "collocate_half_orbit",
            "mesh_step", "MESH_STEP", "FAST_STEP", "SAFETY", "ClampedSystem", "GaussShooting", "cubic_hermite"]
 
 #: Mesh step in units of 1/|lambda| (lambda the slowest unstable eigenvalue of X+): the order-8
@@ -74,6 +74,13 @@ class BVPSolution:
     error_estimate: float
     status: Status = Status.SUCCESS
     message: str = ""
+    #: the stage derivatives K (N, 4, n) of the last iterate and the factored linearisation of the
+    #: last Newton step (the band LAPACK path of the clamped rod only; None otherwise)
+    stages: NDArray | None = field(default=None, repr=False)
+    linearisation: BandLinearisation | None = field(default=None, repr=False)
+    #: the observed quadratic convergence constant: max over the Newton history of
+    #: step_(k+1) / step_k^2 (the error after a step over its square; NaN under two steps)
+    newton_constant: float = math.nan
 
     def __post_init__(self) -> None:
         for name in ("s", "Y"):
@@ -86,6 +93,36 @@ class BVPSolution:
         return self.status.ok
 
 
+@dataclass(frozen=True, eq=False)
+class BandLinearisation:
+    """The band LU factors (LAPACK ``dgbsv``: ``lu``, ``piv``, ``kl``, ``ku``) of the collocation
+    Jacobian of the last Newton step and its stage maps S (dK_i = S_i dy_i on interval i), for the
+    derivative of a solution with respect to a parameter p of the right boundary condition
+    (:meth:`sensitivity`): one band back substitution, no new linearisation."""
+
+    lu: NDArray
+    piv: NDArray
+    kl: int
+    ku: int
+    S: NDArray
+
+    def sensitivity(self, right_dp: NDArray) -> tuple[NDArray, NDArray]:
+        """(dY/dp (N+1, n), dK/dp (N, m, n)) from d right(Y(b); p) / dp (``right_dp``, shape
+        (n - kL,)): the collocation equations do not depend on p, so J dY/dp = -(0, ..., 0,
+        right_dp) (the implicit function theorem), and the stages follow by dK = S dY."""
+        from scipy.linalg.lapack import dgbtrs
+
+        N, d = self.S.shape[0], self.S.shape[2]
+        b = np.zeros(d * (N + 1))
+        b[b.size - right_dp.size:] = -right_dp
+        x, info = dgbtrs(self.lu, self.kl, self.ku, b, self.piv)
+        if info != 0:
+            raise ValueError(f"dgbtrs failed (info = {info})")
+        dY = x.reshape(N + 1, d)
+        dK = np.einsum("ijk,ik->ij", self.S, dY[:-1]).reshape(N, self.S.shape[1] // d, d)
+        return dY, dK
+
+
 def _fail(error: ConvergenceError, s: NDArray, Y: NDArray, iterations: int, throw: bool) -> BVPSolution:
     if throw:
         raise error
@@ -94,13 +131,18 @@ def _fail(error: ConvergenceError, s: NDArray, Y: NDArray, iterations: int, thro
 
 def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryConditions, s: NDArray,
                       guess: Callable[[NDArray], NDArray], *, tol: float, max_iter: int = 25,
-                      throw: bool = True) -> BVPSolution:
+                      throw: bool = True, stages: NDArray | None = None,
+                      newton_constant: float | None = None) -> BVPSolution:
     """Newton's method for the collocation equations of ``system`` with boundary conditions ``bc``
     on the mesh ``s`` (increasing), starting from ``guess`` (a function s -> Y of shape (n, 6)) at
-    the mesh and stage points.
+    the mesh and stage points, or at the mesh points only with the first stage derivatives K given
+    as ``stages`` (N, 4, n) (a predicted solution's).
 
     Stops when the Newton correction, or the next one predicted by quadratic convergence, is below
-    1e-3 ``tol``.  Otherwise (no convergence in ``max_iter`` iterations, divergence, a singular
+    1e-3 ``tol``; with ``newton_constant`` C (a bound on the error after a Newton step over the
+    step squared, measured on a neighbouring problem: :attr:`BVPSolution.newton_constant` of the
+    solution on the finer mesh), also when C step^2, the error that quadratic convergence leaves
+    after this step, is below 1e-3 ``tol``.  Otherwise (no convergence in ``max_iter`` iterations, divergence, a singular
     system) raises :class:`ConvergenceError` with the history, or with ``throw=False`` returns the
     last iterate with that status."""
     s = np.asarray(s, dtype=float)
@@ -109,9 +151,7 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
     kind = getattr(system, "kernel", kn.KIRCHHOFF)  # the compiled system (KirchhoffSystem: the 6-D one)
     Xs, p = system.reference, system.params
     Y = np.ascontiguousarray(guess(s), dtype=float)
-    stage_s = s[:-1, None] + kn.GAUSS_C[None, :] * hs[:, None]
-    Kst = np.empty((N, m, d))
-    kn.gauss_stage_guess(kind, np.ascontiguousarray(guess(stage_s.ravel()).reshape(N, m, d)), Xs, p, Kst)
+    Kst = _first_stages(kind, guess, s, hs, stages, Xs, p, d)
     G, c = np.empty((N, d, d)), np.empty((N, d))
     S, t = np.empty((N, d * m, d)), np.empty((N, d * m))
     history = []
@@ -120,6 +160,7 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
     floor = 16.0 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(Xs))))
     target = max(1e-3 * tol, floor)
     why = ""
+    lin: tuple[NDArray, NDArray, int, int] | None = None
     for it in range(1, max_iter + 1):
         try:
             if kind == kn.KIRCHHOFF:  # the 6-D kernel of fixed size (the n-generic one is slower)
@@ -129,7 +170,7 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
             rL, BL = bc.left(Y[0])
             rR, BR = bc.right(Y[-1])
             if kind == kn.CLAMPED:  # the 13-D band (bandwidth 38): LAPACK's gbsv, the same elimination, faster
-                dy, cond = _lapack_band_solve(G, c, BL, -rL, BR, -rR)
+                dy, cond, lin = _lapack_band_solve(G, c, BL, -rL, BR, -rR)
             else:
                 dy, cond = kn.bvp_banded_solve(G, c, BL, -rL, BR, -rR)
         except NUMERICAL_ERRORS as e:  # a floating-point failure is a failed Newton step
@@ -145,13 +186,14 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
         # converged when this correction, or the next one predicted from quadratic convergence
         # (step^3 / previous^2), is below 1e-3 tol (or the rounding floor, for tol near 1e-13)
         prev = history[-2][1] if len(history) > 1 else 0.0
-        if step <= target or (step < 1e-4 * prev and step**3 <= target * prev**2):
-            return BVPSolution(s, Y, it, res, step, math.nan)
+        if (step <= target or (step < 1e-4 * prev and step**3 <= target * prev**2)
+                or (newton_constant is not None and newton_constant * step**2 <= target)):
+            return _converged(s, Y, Kst, it, res, step, history, lin, S)
         # or when the corrections have stopped decreasing at a noise floor below 1e-2 tol: the
         # equations are met to rounding and the band solve of a long, ill-conditioned orbit turns
         # that rounding into corrections of this size, which bound the remaining error
         if it >= 3 and step <= 1e-2 * tol and step > 0.1 * prev and prev <= 1e-2 * tol:
-            return BVPSolution(s, Y, it, res, step, math.nan)
+            return _converged(s, Y, Kst, it, res, step, history, lin, S)
         if it >= 4 and step > 0.5 * history[-2][1] and step > 1e-6:
             status = Status.DIVERGED  # not converging (Newton's method should at least halve the step)
             break
@@ -163,18 +205,47 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
     return _fail(error, s, Y, len(history), throw)
 
 
+def _first_stages(kind: int, guess: Callable[[NDArray], NDArray], s: NDArray, hs: NDArray,
+                  stages: NDArray | None, Xs: NDArray, p: NDArray, d: int) -> NDArray:
+    """The first stage derivatives: ``stages`` (checked and copied) or g(guess) at the stage points."""
+    N, m = hs.size, kn.GAUSS_C.size
+    if stages is not None:
+        K = np.array(stages, dtype=float)
+        if K.shape != (N, m, d) or not np.all(np.isfinite(K)):
+            raise ParameterError(f"stages must be finite of shape {(N, m, d)} (intervals, stages, dimension), "
+                                 f"got shape {K.shape}")
+        return K
+    stage_s = s[:-1, None] + kn.GAUSS_C[None, :] * hs[:, None]
+    K = np.empty((N, m, d))
+    kn.gauss_stage_guess(kind, np.ascontiguousarray(guess(stage_s.ravel()).reshape(N, m, d)), Xs, p, K)
+    return K
+
+
+def _converged(s: NDArray, Y: NDArray, Kst: NDArray, it: int, res: float, step: float,
+               history: list[tuple[float, float]], lin: tuple[NDArray, NDArray, int, int] | None,
+               S: NDArray) -> BVPSolution:
+    """The converged solution with its stages, the factored last linearisation (band LAPACK path)
+    and the observed quadratic constant max step_(k+1) / step_k^2."""
+    steps = [h[1] for h in history]
+    ratios = [b / a**2 for a, b in zip(steps[:-1], steps[1:], strict=True) if a > 0.0]
+    band = None if lin is None else BandLinearisation(*lin, S)
+    return BVPSolution(s, Y, it, res, step, math.nan, stages=Kst, linearisation=band,
+                       newton_constant=max(ratios) if ratios else math.nan)
+
+
 def _lapack_band_solve(G: NDArray, c: NDArray, BL: NDArray, rL: NDArray, BR: NDArray, rR: NDArray
-                       ) -> tuple[NDArray, float]:
+                       ) -> tuple[NDArray, float, tuple[NDArray, NDArray, int, int]]:
     """:func:`tendril.numerics.kernels.bvp_banded_solve` by LAPACK ``dgbsv`` (band LU with partial
-    pivoting): (dy, smallest pivot / largest entry; 0 when singular)."""
+    pivoting): (dy, smallest pivot / largest entry (0 when singular), the factors (lu, piv, kl, ku)
+    for further right-hand sides)."""
     from scipy.linalg.lapack import dgbsv
 
     ab, b, kl, ku = kn.bvp_band_matrix(G, c, BL, rL, BR, rR)
     amax = float(np.max(np.abs(ab)))
-    lu, _, x, info = dgbsv(kl, ku, ab, b, overwrite_ab=True, overwrite_b=True)
+    lu, piv, x, info = dgbsv(kl, ku, ab, b, overwrite_ab=True, overwrite_b=True)
     if info != 0 or not amax > 0:
-        return np.zeros((G.shape[0] + 1, G.shape[1])), 0.0
-    return x.reshape(G.shape[0] + 1, G.shape[1]), float(np.min(np.abs(lu[kl + ku]))) / amax
+        return np.zeros((G.shape[0] + 1, G.shape[1])), 0.0, (lu, piv, kl, ku)
+    return x.reshape(G.shape[0] + 1, G.shape[1]), float(np.min(np.abs(lu[kl + ku]))) / amax, (lu, piv, kl, ku)
 
 
 def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[NDArray], NDArray], *,
