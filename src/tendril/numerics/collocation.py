@@ -325,7 +325,8 @@ class ClampedSystem:
 
 
 class GaussShooting:
-    """The Gauss collocation of ``system`` on the mesh ``s`` as multiple shooting: the unknowns are the
+    """The Gauss collocation of the clamped rod's ``system`` on the mesh ``s`` as multiple shooting (the
+    infinite rod's 6-D system is solved by :func:`solve_collocation` alone): the unknowns are the
     states at the nodes s[first[k]] (first[0] = 0, first[-1] = N), and each segment between nodes is
     integrated by the Gauss steps of the mesh (the same discrete solution as
     :func:`solve_collocation` on that mesh).  Keeps the stages of the last call as the start of the
@@ -340,7 +341,9 @@ class GaussShooting:
     #: taken: the step derivatives are exact to about this
     SENSITIVITY_TOL = 1e-10
 
-    def __init__(self, system: ClampedSystem | KirchhoffSystem, s: NDArray, first: NDArray) -> None:
+    def __init__(self, system: ClampedSystem, s: NDArray, first: NDArray) -> None:
+        if getattr(system, "kernel", None) != kn.CLAMPED:
+            raise ParameterError(f"system = {system!r}: GaussShooting takes the clamped rod's ClampedSystem")
         self.system = system
         self.s = np.asarray(s, dtype=float)
         self.hs = np.diff(self.s)
@@ -348,14 +351,13 @@ class GaussShooting:
         n, N = system.dimension, self.hs.size
         m = kn.GAUSS_C.size
         self.Kst = np.zeros((N, m, n))
-        self._clamped = getattr(system, "kernel", kn.KIRCHHOFF) == kn.CLAMPED
-        if self._clamped:  # the sensitivities and mesh values of the last call (the predictor), and
-            # the factored stage matrices of the last linearisation of each interval
-            self._Sst = np.zeros((N, n * m, n))
-            self._Yst = np.zeros((N + 1, n))
-            self._Fw, self._Fq = np.zeros((N, 6 * m, 6 * m)), np.zeros((N, 4 * m, 4 * m))
-            self._Pw, self._Pq = np.zeros((N, 6 * m), dtype=np.int64), np.zeros((N, 4 * m), dtype=np.int64)
-            self._Cqw, self._Cxq = np.zeros((N, m, 4, 6)), np.zeros((N, m, 3, 4))
+        # the sensitivities and mesh values of the last call (the predictor), and the factored
+        # stage matrices of the last linearisation of each interval
+        self._Sst = np.zeros((N, n * m, n))
+        self._Yst = np.zeros((N + 1, n))
+        self._Fw, self._Fq = np.zeros((N, 6 * m, 6 * m)), np.zeros((N, 4 * m, 4 * m))
+        self._Pw, self._Pq = np.zeros((N, 6 * m), dtype=np.int64), np.zeros((N, 4 * m), dtype=np.int64)
+        self._Cqw, self._Cxq = np.zeros((N, m, 4, 6)), np.zeros((N, m, 3, 4))
         self._kept = False
         self._fresh = True
 
@@ -363,34 +365,27 @@ class GaussShooting:
         """Stages from the node states: K = g(X(node)) on its segment (and no sensitivities)."""
         for k in range(self.first.size - 1):
             self.Kst[self.first[k]:self.first[k + 1]] = self.system.rhs(nodes[k])[0]
-        if self._clamped:
-            self._Sst[:] = 0.0
+        self._Sst[:] = 0.0
         self._kept = False
 
     def _kernel(self, nodes: NDArray, warm: bool, derivatives: bool, Y: NDArray, ends: NDArray, Gs: NDArray
                 ) -> tuple[float, str]:
         sysm = self.system
         try:
-            if self._clamped:
-                worst = kn.gauss_shoot_clamped(nodes, self.first, self.hs, self.Kst, self._Sst, self._Yst, warm,
-                                               derivatives, self._kept, self._Fw, self._Fq, self._Pw, self._Pq,
-                                               self._Cqw, self._Cxq, sysm.reference, sysm.params, kn.GAUSS_A,
-                                               kn.GAUSS_B, self.STAGE_TOL, self.SENSITIVITY_TOL, self.STAGE_ITER, Y,
-                                               ends, Gs)
-            else:
-                worst = kn.gauss_shoot(kn.KIRCHHOFF, nodes, self.first, self.hs, self.Kst, sysm.reference,
-                                       sysm.params, kn.GAUSS_A, kn.GAUSS_B, self.STAGE_TOL, self.STAGE_ITER, Y, ends,
-                                       Gs)
+            worst = kn.gauss_shoot_clamped(nodes, self.first, self.hs, self.Kst, self._Sst, self._Yst, warm,
+                                           derivatives, self._kept, self._Fw, self._Fq, self._Pw, self._Pq,
+                                           self._Cqw, self._Cxq, sysm.reference, sysm.params, kn.GAUSS_A,
+                                           kn.GAUSS_B, self.STAGE_TOL, self.SENSITIVITY_TOL, self.STAGE_ITER, Y,
+                                           ends, Gs)
         except NUMERICAL_ERRORS as e:
             return math.inf, f" ({type(e).__name__}: {e})"
         return float(worst), ""
 
     def shoot(self, nodes: NDArray, derivatives: bool = True) -> tuple[NDArray, NDArray, NDArray]:
         """(mesh values, segment ends, segment derivatives) from the node states ``nodes``; with
-        ``derivatives`` False (the clamped rod only) the segment derivatives are not computed (NaN),
+        ``derivatives`` False the segment derivatives are not computed (NaN),
         about a third of the work (:func:`tendril.numerics.kernels.gauss_shoot_clamped`)."""
         n, N, M = self.system.dimension, self.hs.size, self.first.size - 1
-        derivatives = derivatives or not self._clamped
         nodes = np.ascontiguousarray(nodes, dtype=float).reshape(M + 1, n)
         Y, ends = np.empty((N + 1, n)), np.empty((M, n))
         Gs = np.empty((M, n, n)) if derivatives else np.full((M, n, n), np.nan)

@@ -235,44 +235,38 @@ def _cache_factory(numba: ModuleType) -> Callable[[Callable[..., Any]], Any] | N
     except (ImportError, AttributeError):
         return None
 
-    class PrivateTempLocator(caching.UserProvidedCacheLocator):
+    class RootLocator(caching.UserProvidedCacheLocator):
+        """A cache under the folder :meth:`root` (None: not available), used if it can be created."""
+
+        @staticmethod
+        def root() -> str | None:
+            raise NotImplementedError
+
+        def __init__(self, py_func: Callable[..., Any], py_file: str) -> None:
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            self._cache_path = os.path.join(self.root() or "", self.get_suitable_cache_subpath(py_file))
+
+        @classmethod
+        def from_function(cls, py_func: Callable[..., Any], py_file: str) -> Any:
+            if not os.path.exists(py_file) or cls.root() is None:
+                return None
+            self = cls(py_func, py_file)
+            try:
+                self.ensure_cache_path()
+            except OSError:
+                return None
+            return self
+
+    class PrivateTempLocator(RootLocator):
         """The private temporary folder (see :func:`_private_temp_root`)."""
 
-        def __init__(self, py_func: Callable[..., Any], py_file: str) -> None:
-            self._py_file = py_file
-            self._lineno = py_func.__code__.co_firstlineno
-            root = _private_temp_root() or ""
-            self._cache_path = os.path.join(root, self.get_suitable_cache_subpath(py_file))
+        root = staticmethod(_private_temp_root)
 
-        @classmethod
-        def from_function(cls, py_func: Callable[..., Any], py_file: str) -> Any:
-            if not os.path.exists(py_file) or _private_temp_root() is None:
-                return None
-            self = cls(py_func, py_file)
-            try:
-                self.ensure_cache_path()
-            except OSError:
-                return None
-            return self
-
-    class UserCacheLocator(caching.UserProvidedCacheLocator):
+    class UserCacheLocator(RootLocator):
         """tendril's folder in the user's cache directory (:func:`user_cache_root`), if writable."""
 
-        def __init__(self, py_func: Callable[..., Any], py_file: str) -> None:
-            self._py_file = py_file
-            self._lineno = py_func.__code__.co_firstlineno
-            self._cache_path = os.path.join(user_cache_root(), self.get_suitable_cache_subpath(py_file))
-
-        @classmethod
-        def from_function(cls, py_func: Callable[..., Any], py_file: str) -> Any:
-            if not os.path.exists(py_file):
-                return None
-            self = cls(py_func, py_file)
-            try:
-                self.ensure_cache_path()
-            except OSError:
-                return None
-            return self
+        root = staticmethod(user_cache_root)
 
     class ReadOnlyInTreeLocator(caching.InTreeCacheLocator):
         """The ``__pycache__`` beside the source, only read (it exists, but this user cannot write it)."""

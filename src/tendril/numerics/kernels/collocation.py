@@ -15,7 +15,7 @@ from .clamped import clamped_jac, clamped_rhs
 from .system import dev_rhs, jac_dev
 
 __all__ = ["GAUSS_A", "GAUSS_B", "GAUSS_C", "KIRCHHOFF", "CLAMPED", "gauss_newton_system", "gauss_newton_kirchhoff",
-           "gauss_stage_guess", "gauss_update", "gauss_step_maps", "gauss_shoot",
+           "gauss_stage_guess", "gauss_update", "gauss_step_maps",
            "gauss_shoot_clamped", "bvp_banded_solve", "bvp_band_matrix"]
 
 _GAUSS_M = 4
@@ -629,113 +629,6 @@ def gauss_step_maps(kind, Ymesh, Kst, hs, Xs, p, Ga, Gb, tol, max_iter, Phi_out,
 
 
 @jit
-def gauss_shoot(kind, Ynodes, first, hs, Kst, Xs, p, Ga, Gb, tol, max_iter, Ymesh_out, Yend_out, Gseg_out):
-    """Multiple shooting with Gauss steps: segment k starts at Ynodes[k] on mesh point first[k]
-    (first[-1] = N, the last mesh point) and is integrated step by step (the stage equations
-    solved by Newton's method as in :func:`gauss_step_maps`, from the stages Kst, updated in
-    place) to mesh point first[k + 1].  Fills the mesh values Ymesh_out (N+1, n) (a node's row is
-    the node; the last row the end of the last segment), the segment ends Yend_out (M, n) (so
-    Yend_out[k] - Ynodes[k + 1] is the shooting defect) and the segment derivatives
-    Gseg_out (M, n, n), the products of the step derivatives G_i.  A stage iteration stops when
-    its error (the last correction, or correction^2 / previous one once it converges
-    quadratically) is below ``tol``.  For the clamped rod the iterations compute the correction
-    only (:func:`_stage_correction_clamped`) and the sensitivities are computed once, at the
-    converged stages (G_i exact to the stage tolerance); for the 6-D system they come from the
-    last iteration.  Returns the largest stage error (inf: singular)."""
-    M = first.shape[0] - 1
-    m = Ga.shape[0]
-    n = Ynodes.shape[1]
-    nm = n * m
-    Mm = np.empty((nm, nm))
-    R = np.empty((nm, n + 1))
-    J = np.empty((m, n, n))
-    Ystage = np.empty(n)
-    gv = np.empty(n)
-    work = _clamped_work(m)
-    Gi = np.empty((n, n))
-    Gacc = np.empty((n, n))
-    tmp = np.zeros((n, n))
-    dK = np.empty((m, n))
-    y = np.empty(n)
-    worst = 0.0
-    for k in range(M):
-        for q in range(n):
-            y[q] = Ynodes[k, q]
-            Ymesh_out[first[k], q] = y[q]
-            for r_ in range(n):
-                Gacc[q, r_] = 1.0 if q == r_ else 0.0
-        for i in range(first[k], first[k + 1]):
-            h = hs[i]
-            step = np.inf
-            err = np.inf
-            prev = np.inf
-            for _ in range(max_iter):
-                if kind == CLAMPED:  # the correction only; the sensitivities once, below
-                    pm = _stage_correction_clamped(y, Kst[i], h, Xs, p, Ga, J, Ystage, gv, work, dK)
-                else:
-                    _, pm = _interval(kind, y, Kst[i], h, Xs, p, Ga, Mm, R, J, Ystage, gv, work)
-                    for j in range(m):
-                        for q in range(n):
-                            dK[j, q] = R[n * j + q, n]
-                if pm == 0.0:
-                    return np.inf
-                step = 0.0
-                for j in range(m):
-                    for q in range(n):
-                        Kst[i, j, q] += dK[j, q]
-                        step = max(step, abs(dK[j, q]))
-                # the error after this correction: below it, and step^2 / prev when the
-                # iteration converges quadratically (which saves the last, confirming iteration)
-                err = step
-                if prev < np.inf and step < 1e-2 * prev:
-                    err = step * step / prev
-                if err <= tol:
-                    break
-                prev = step
-            if kind == CLAMPED:
-                # the sensitivities S at the converged stages (and one more correction, below err)
-                _, pm = _interval(kind, y, Kst[i], h, Xs, p, Ga, Mm, R, J, Ystage, gv, work)
-                if pm == 0.0:
-                    return np.inf
-                for j in range(m):
-                    for q in range(n):
-                        Kst[i, j, q] += R[n * j + q, n]
-            # else the derivative from the last linearisation, at stages within the last
-            # correction of the converged ones (step <= sqrt(tol prev)): G_i is exact to O(step)
-            worst = max(worst, err)
-            for q in range(n):
-                acc = 0.0
-                for j in range(m):
-                    acc += Gb[j] * Kst[i, j, q]
-                Ymesh_out[i + 1, q] = y[q] + h * acc
-                for r_ in range(n):
-                    g = 1.0 if r_ == q else 0.0
-                    for j in range(m):
-                        g += h * Gb[j] * R[n * j + q, r_]
-                    Gi[q, r_] = g
-            for q in range(n):
-                y[q] = Ymesh_out[i + 1, q]
-                # the clamped rod's step derivatives are block triangular in (x, q, w): row q has
-                # non-zero entries from column lo on only, and so has the product
-                lo = 0
-                if kind == CLAMPED:
-                    lo = 0 if q < 3 else (3 if q < 7 else 7)
-                for r_ in range(lo, n):
-                    acc = 0.0
-                    for l in range(lo, n):
-                        acc += Gi[q, l] * Gacc[l, r_]
-                    tmp[q, r_] = acc
-            for q in range(n):
-                for r_ in range(n):
-                    Gacc[q, r_] = tmp[q, r_]
-        for q in range(n):
-            Yend_out[k, q] = y[q]
-            for r_ in range(n):
-                Gseg_out[k, q, r_] = Gacc[q, r_]
-    return worst
-
-
-@jit
 def _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv):
     """max |g(y + h sum_l A_jl K_l) - K_j| over the stages of one interval of the clamped rod (the
     residual of its stage equations; m right-hand sides, no Jacobian)."""
@@ -757,7 +650,9 @@ def _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv):
 @jit
 def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kept, Fw, Fq, Pw, Pq, Cqw, Cxq, Xs, p,
                         Ga, Gb, tol, s_tol, max_iter, Ymesh_out, Yend_out, Gseg_out):
-    """:func:`gauss_shoot` for the clamped rod (n = 13), cheaper from one call to the next.
+    """Multiple shooting with Gauss steps for the clamped rod (n = 13): segment k starts at Ynodes[k]
+    on mesh point first[k] (first[-1] = N) and is integrated step by step, from the stages Kst
+    (updated in place), to mesh point first[k + 1]; cheaper from one call to the next.
 
     * Predictor: ``Sst`` (N, 13 m, 13) and ``Yst`` (N + 1, 13) hold the stage sensitivities
       S_i = dK_i/dy_i of the last linearisation and the mesh values of the last call (``warm``:
@@ -769,11 +664,12 @@ def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kep
       (``tol`` without ``derivatives``).
     * With ``derivatives``: one linearisation there (:func:`_interval_clamped`, which refreshes the
       kept matrices) gives S_i and G_i = I + h sum_j b_j S_ij, exact to O(s_tol), and a last
-      correction, after which the residual must be below ``tol``; Gseg_out the products as in
-      :func:`gauss_shoot`.  Without: no linearisation, Gseg_out and Sst untouched (Yst is updated:
+      correction, after which the residual must be below ``tol``; Gseg_out (M, 13, 13) the segment
+      derivatives, the products of the G_i.  Without: no linearisation, Gseg_out and Sst untouched (Yst is updated:
       the next predictor is still of first order).
 
-    Fills Ymesh_out and Yend_out as :func:`gauss_shoot`.  Returns the largest final stage residual
+    Fills the mesh values Ymesh_out (N+1, 13) (a node's row is the node) and the segment ends
+    Yend_out (M, 13) (Yend_out[k] - Ynodes[k + 1] is the shooting defect).  Returns the largest final stage residual
     relative to max(1, |K|) (inf: a singular stage system, or ``max_iter`` iterations without
     convergence)."""
     M = first.shape[0] - 1

@@ -98,20 +98,25 @@ def hermite_coefficients(s, Y, Xs, p):
 
 
 @jit
+def _interval_of(s, x):
+    """The last i with s[i] <= x, clipped to [0, len(s) - 2] (bisection on the increasing s)."""
+    lo, hi = 0, s.shape[0] - 2
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if s[mid] <= x:
+            lo = mid
+        else:
+            hi = mid - 1
+    return lo
+
+
+@jit
 def hermite_eval(s, coef, u, out):
     """Evaluate the piecewise polynomial of :func:`hermite_coefficients` at u (within [s0, s_end])."""
-    n = s.shape[0]
     m = coef.shape[1]
     for j in range(u.shape[0]):
         x = u[j]
-        lo, hi = 0, n - 2
-        while lo < hi:  # last i with s[i] <= x, clipped to [0, n-2]
-            mid = (lo + hi + 1) // 2
-            if s[mid] <= x:
-                lo = mid
-            else:
-                hi = mid - 1
-        i = lo
+        i = _interval_of(s, x)
         t = (x - s[i]) / (s[i + 1] - s[i])
         for q in range(6):
             v = coef[i, m - 1, q]
@@ -301,13 +306,7 @@ def axial_core_returns(s, coef, F3p, u):
         x = u[j]
         if x < s[0]:
             continue
-        lo, hi = 0, n - 2
-        while lo < hi:  # last i with s[i] <= x, clipped to [0, n-2]
-            mid = (lo + hi + 1) // 2
-            if s[mid] <= x:
-                lo = mid
-            else:
-                hi = mid - 1
+        lo = _interval_of(s, x)
         if not unsafe[lo]:
             continue
         h = s[lo + 1] - s[lo]
