@@ -160,6 +160,37 @@ def test_palc_secant_predictor_and_direction():
     assert abs(b2.states[-1, 0] - 1.0) < 10 * s.tol
 
 
+@pytest.mark.parametrize(("predictor", "order"), [("tangent", 2), ("curvature", 3)])
+def test_predictor_error_order_on_a_circle(predictor, order):
+    """On the branch u^2 + p^2 = 1 (arclength phi, radius 1 in the Euclidean norm, theta = 1/2 with
+    n = 1) the prediction from two points with their exact unit tangents misses the point ds ahead
+    by (ds^2 / 2) kappa for the tangent predictor and by O(ds^3) for the curvature one: halving ds
+    divides the error by 4 and by 8 (closed form of the circle)."""
+    from tendril.continuation._record import Row
+    from tendril.continuation.palc import _Norm, _predict
+
+    norm = _Norm(1, 0.5)
+    c = math.sqrt(2.0)  # the weighted norm is |.| / sqrt(2): arclength sigma = phi / sqrt(2)
+
+    def row(phi: float, ds: float) -> Row:
+        r = Row(np.array([math.cos(phi)]), math.sin(phi), ds, 0.0, 0)
+        r.tangent = c * np.array([-math.sin(phi), math.cos(phi)])
+        return r
+
+    def miss(ds: float) -> float:
+        phi = 0.3
+        rows = [row(phi - c * ds, 0.0), row(phi, ds)]
+        x, _ = _predict(rows, ds, predictor, norm)
+        exact = np.array([math.cos(phi + c * ds), math.sin(phi + c * ds)])
+        return float(np.linalg.norm(x - exact))
+
+    errors = [miss(ds) for ds in (0.02, 0.01, 0.005)]
+    rates = [math.log2(a / b) for a, b in zip(errors[:-1], errors[1:], strict=True)]
+    assert rates == pytest.approx([order, order], abs=0.05)
+    if predictor == "tangent":
+        assert errors[-1] == pytest.approx(0.5 * (c * 0.005) ** 2, rel=1e-3)  # (ds^2/2) kappa, kappa = 1
+
+
 def test_palc_starts_on_the_fold():
     # at the fold F_u = 0 and p is stationary: the given tangent (du, dp) = (-1, 0) goes to x < 0;
     # without one, direction +1 takes the state component up (x > 0)

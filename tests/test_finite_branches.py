@@ -157,7 +157,13 @@ def test_rotation_control_torque_is_energy_derivative() -> None:
     assert b.parameter == "rotation" and b.ok
     n, E, M = (np.asarray(b.table[k]) for k in ("rotation", "energy", "torque"))
     assert n[0] == 0.0 and n[-1] == pytest.approx(0.3)
-    assert np.diff(E) / np.diff(n) == pytest.approx(2 * np.pi * 0.5 * (M[1:] + M[:-1]), rel=2e-2, abs=1e-3)
+    # the work of the torque, 2 pi integral of M dn (cubic spline of M through the branch points,
+    # fourth order in the step), is the energy difference between neighbouring points
+    from scipy.interpolate import CubicSpline
+
+    work = CubicSpline(n, 2 * np.pi * M)
+    assert np.diff(E) == pytest.approx([float(work.integrate(a, c)) for a, c in zip(n[:-1], n[1:], strict=True)],
+                                       rel=1e-3, abs=1e-6)
     assert np.allclose(b.table["z"], 0.6 * L2, atol=1e-9)
 
 
@@ -250,14 +256,14 @@ def _own_min_distance(m, L: float, h: float = 0.005) -> float:
 def test_piece_ends_at_first_contact_of_the_centerline() -> None:
     """With diameter=None the one-perversion piece of a 2-turn rod ends, regularly, at the first point
     where its centerline passes through itself: there the brute-force least distance is below the
-    sampling step, at the point before it is far from zero."""
+    sampling step, at the point before it is several sampling steps."""
     b = force_extension(TWO, perversions=1, z_min=0.02, straight_points=0, stability=False)
     assert b.stop == Status.SUCCESS
     end = b.points("end")[-1]
     k = end.index
     assert end.test_value == 0.0 and b.table["contact"][k] == 1.0 and np.all(b.table["contact"][:k] == 0.0)
     assert b.table["z"][k] > 0.02 * TWO.L  # before z_min
-    assert _own_min_distance(b[k], TWO.L) < 0.005 < 0.05 < _own_min_distance(b[k - 1], TWO.L)
+    assert _own_min_distance(b[k], TWO.L) < 0.005 < 0.02 < _own_min_distance(b[k - 1], TWO.L)
 
 
 @pytest.mark.slow

@@ -5,7 +5,9 @@ Keller's method (H. B. Keller, "Numerical solution of bifurcation and nonlinear 
 problems", 1977; Allgower & Georg, *Introduction to Numerical Continuation Methods*, 2003, chapters
 2 and 8): x = (u, p) is followed in the arclength s of the norm
 ||(u, p)||^2 = (1 - theta) |u|^2 / n + theta p^2.  From x_k with unit tangent tau_k the predictor
-x_pred = x_k + ds tau_k (or along the secant) is corrected by Newton's method on the bordered system
+x_pred = x_k + ds tau_k + (ds^2 / 2) dtau/ds (the curvature of the branch from the last two
+tangents, :func:`_predict`; or the Euler step x_k + ds tau_k, or the secant) is corrected by
+Newton's method on the bordered system
 
     F(u, p) = 0,    <tau_k, x - x_pred> = 0,
 
@@ -110,6 +112,27 @@ def _tangent_from(lu: Any, norm: _Norm, n: int, ref: Array) -> tuple[Array, floa
     return t, float(t[n]), lu.signed_rcond
 
 
+def _predict(rows: list[Row], ds: float, predictor: str, norm: _Norm) -> tuple[Array, Array]:
+    """The predicted point ds along the branch from the last of ``rows``, and the direction of the
+    corrector's hyperplane: "tangent" x_k + ds t_k; "secant" x_k + ds s_k along the unit secant s_k
+    of the last two points; "curvature" x_k + ds t_k + (ds^2 / 2) (t_k - t_(k-1)) / ds_k, the
+    second-order Taylor step with the branch's curvature dt/ds from the last two unit tangents
+    (a polynomial predictor of second order; Allgower & Georg 2003): error O(ds^3) where the tangent
+    predictor leaves O(ds^2), so that Newton starts closer and converges in fewer iterations.
+    The direction is t_k but for "secant" (s_k)."""
+    last = rows[-1]
+    assert last.tangent is not None
+    x, direction = _x(last), last.tangent
+    if len(rows) < 2:
+        return x + ds * direction, direction
+    prev = rows[-2]
+    if predictor == "secant":
+        direction = norm.unit(x - _x(prev))
+    elif predictor == "curvature" and prev.tangent is not None and last.ds > 0:
+        return x + ds * direction + (0.5 * ds * ds / last.ds) * (last.tangent - prev.tangent), direction
+    return x + ds * direction, direction
+
+
 class _Tracer:
     """One PALC run: the points, the special points found so far and the step control."""
 
@@ -156,10 +179,8 @@ class _Tracer:
             if len(self.rows) >= s.max_steps:
                 stop = Status.MAX_STEPS
                 break
-            direction = last.tangent
-            if s.predictor == "secant" and len(self.rows) >= 2:
-                direction = self.norm.unit(_x(last) - _x(self.rows[-2]))
-            row, status = self.corrector(_x(last) + ds * direction, direction)
+            x_pred, direction = _predict(self.rows, ds, s.predictor, self.norm)
+            row, status = self.corrector(x_pred, direction)
             if not status.ok:
                 if 0.5 * ds < s.ds_min:
                     row.ds, row.status = ds, Status.STEP_TOO_SMALL
@@ -173,7 +194,7 @@ class _Tracer:
                 ds *= 0.5
                 continue
             row.ds = ds
-            if s.predictor == "tangent":  # the corrector's border row was last.tangent's
+            if s.predictor != "secant":  # the corrector's border row was last.tangent's
                 row.tangent, row.fold_test, row.bp_test = self.step_tangent(row, last.tangent)
             else:
                 row.tangent, row.fold_test, row.bp_test = _tangent(problem, self.norm, _x(row), last.tangent)

@@ -162,7 +162,9 @@ class PALCSettings:
     ||F||_inf <= ``tol`` (or an update below ``tol`` relative to the solution) within ``max_iter``
     iterations.  Folds (``detect_folds``) and branch points (``detect_branch_points``) are located
     in arclength to ``locate_tol`` in at most ``bisection_steps`` corrector solves.  ``predictor`` is
-    "tangent" (Euler) or "secant" (through the last two points).
+    "curvature" (default: the tangent step plus (ds^2 / 2) times the branch's curvature, estimated
+    from the last two unit tangents; error O(ds^3)), "tangent" (Euler, O(ds^2)) or "secant" (along
+    the line through the last two points).
     """
 
     ds: float = 0.01
@@ -178,7 +180,7 @@ class PALCSettings:
     detect_branch_points: bool = True
     bisection_steps: int = 30
     locate_tol: float = 1e-10
-    predictor: str = "tangent"
+    predictor: str = "curvature"
 
     def __post_init__(self) -> None:
         _check_steps("ds", self.ds, self.ds_min, self.ds_max)
@@ -194,7 +196,7 @@ class PALCSettings:
         _check_bool("detect_branch_points", self.detect_branch_points)
         _check_int("bisection_steps", self.bisection_steps, 1)
         check_real("locate_tol", self.locate_tol, lo=0.0)
-        check_choice("predictor", self.predictor, ("tangent", "secant"))
+        check_choice("predictor", self.predictor, ("tangent", "secant", "curvature"))
 
 
 @dataclass(frozen=True)
