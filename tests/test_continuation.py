@@ -263,6 +263,33 @@ def test_bratu_chebyshev_fold_and_branch():
     assert np.max(np.abs(end.u - bratu_u(x, bratu_theta(1.0, upper=True)))) < 1e-9
 
 
+@pytest.mark.parametrize("chord", [0.0, 0.1])
+def test_corrector_with_kept_matrices_meets_the_closed_form(chord):
+    """Natural Newton on the Chebyshev Bratu problem at lambda = 1 from a guess 0.02 off the lower
+    solution: with kept matrices (chord 0.1) it meets the same tolerance on the exact solution
+    (Gelfand's closed form u = 2 ln(cosh(theta/4) / cosh(theta (x - 1/2) / 2)) of the continuum; the
+    N = 40 Chebyshev error is far below 1e-10) with fewer Jacobians, and its ``step`` is the
+    distance from where the returned matrix was taken."""
+    from tendril.continuation.newton import correct
+
+    prob, x = bratu_chebyshev(40)
+    calls = []
+
+    def jac(u, p):
+        calls.append(1)
+        return prob.derivatives(u, p)
+
+    counted = ContinuationProblem(prob.F, jac, parameter="lam")
+    exact = bratu_u(x, bratu_theta(1.0, upper=False))
+    res = correct(counted, exact + 0.02 * np.sin(np.pi * (x + 1) / 2), 1.0, tol=1e-12, max_iter=20, chord=chord)
+    assert res.status is Status.SUCCESS and np.max(np.abs(res.u - exact)) < 1e-10
+    if chord:
+        assert len(calls) <= 2 < res.iterations
+        assert res.step > 1e-8  # the matrix is from an iterate at least one update back
+    else:
+        assert len(calls) == res.iterations
+
+
 def test_bratu_finite_differences_fold_error_is_c_h2():
     from scipy.integrate import quad
 

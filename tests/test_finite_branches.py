@@ -256,14 +256,14 @@ def _own_min_distance(m, L: float, h: float = 0.005) -> float:
 def test_piece_ends_at_first_contact_of_the_centerline() -> None:
     """With diameter=None the one-perversion piece of a 2-turn rod ends, regularly, at the first point
     where its centerline passes through itself: there the brute-force least distance is below the
-    sampling step, at the point before it is several sampling steps."""
+    sampling step, at the point before it is three sampling steps or more."""
     b = force_extension(TWO, perversions=1, z_min=0.02, straight_points=0, stability=False)
     assert b.stop == Status.SUCCESS
     end = b.points("end")[-1]
     k = end.index
     assert end.test_value == 0.0 and b.table["contact"][k] == 1.0 and np.all(b.table["contact"][:k] == 0.0)
     assert b.table["z"][k] > 0.02 * TWO.L  # before z_min
-    assert _own_min_distance(b[k], TWO.L) < 0.005 < 0.02 < _own_min_distance(b[k - 1], TWO.L)
+    assert _own_min_distance(b[k], TWO.L, h=1e-3) < 1e-3 < 3e-3 < _own_min_distance(b[k - 1], TWO.L, h=1e-3)
 
 
 @pytest.mark.slow

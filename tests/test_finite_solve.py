@@ -270,31 +270,38 @@ def test_warm_and_cold_shoots_agree_along_a_branch():
 
 
 def test_branch_tangents_from_the_corrector_are_the_tangents_at_the_points(monkeypatch):
-    """palc takes a point's tangent from the corrector's last factorisation when its last update was
-    small: that tangent agrees with the one from the Jacobian at the point itself (a second
-    factorisation there), and so do the signs of the fold and branch-point tests."""
+    """palc takes a point's tangent from the corrector's last factorisation when that matrix was
+    taken near the point: that tangent agrees with the one from the Jacobian at the point itself (a
+    second factorisation there) to 1e-3 (relative; the matrix is within 2e-5 relative of the point),
+    and so do the signs of the fold and branch-point tests."""
     import sys
 
     from tendril.continuation import PALCSettings
     from tendril.finite import branch_from_straight
 
     pm = sys.modules["tendril.continuation.palc"]
-    seen = []
-    original = pm._Tracer.step_tangent
+    seen, exact_calls = [], []
+    original, exact = pm._Tracer.step_tangent, pm._tangent
 
-    def step_tangent(self, row, ref):
-        out = original(self, row, ref)
-        seen.append((self, np.append(row.u, row.p), ref.copy(), out, self.last.step))
+    def counted(*args):
+        exact_calls.append(1)
+        return exact(*args)
+
+    def step_tangent(self, row, last):
+        before = len(exact_calls)
+        out = original(self, row, last)
+        seen.append((self, np.append(row.u, row.p), last.tangent.copy(), out, len(exact_calls) == before))
         return out
 
+    monkeypatch.setattr(pm, "_tangent", counted)
     monkeypatch.setattr(pm._Tracer, "step_tangent", step_tangent)
-    branch_from_straight(P2, control="z", target=0.8 * P2.L,
-                         settings=PALCSettings(ds=0.05, ds_max=0.2, tol=1e-10, p_min=0.8 * P2.L))
-    reused = [s for s in seen if s[4] <= pm._REUSE * max(1.0, float(np.max(np.abs(s[1]))))]
+    branch_from_straight(P2, control="z", target=0.25 * P2.L,
+                         settings=PALCSettings(ds=0.05, ds_max=0.2, tol=1e-10, p_min=0.25 * P2.L))
+    reused = [s for s in seen if s[4]]
     assert len(reused) >= 5
     for tracer, x, border, (t_got, fold, bp), _ in reused:
-        t_exact, fold_exact, bp_exact = pm._tangent(tracer.problem, tracer.norm, x, border)
-        assert np.max(np.abs(t_got - t_exact)) <= 1e-5 * np.max(np.abs(t_exact))
+        t_exact, fold_exact, bp_exact = exact(tracer.problem, tracer.norm, x, border)
+        assert np.max(np.abs(t_got - t_exact)) <= 1e-3 * np.max(np.abs(t_exact))
         assert np.sign(fold) == np.sign(fold_exact) and np.sign(bp) == np.sign(bp_exact)
 
 

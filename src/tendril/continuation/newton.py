@@ -309,6 +309,7 @@ def correct(
     tol: float,
     max_iter: int,
     border: tuple[Array, Array] | None = None,
+    chord: float = 0.0,
 ) -> NewtonResult:
     """Newton's method from (u0, p0) on F(u, p) = 0 at fixed p (``border`` None), or on the bordered
     system [F(u, p); w . (x - x_ref)] = 0 for x = (u, p) with ``border`` = (w, x_ref).
@@ -317,6 +318,16 @@ def correct(
     is then at its rounding floor).  Returns the last iterate and ``SINGULAR`` (a singular Jacobian),
     ``DIVERGED`` (a non-finite value, or an update more than twice the previous one) or
     ``MAX_ITERATIONS``; it does not raise for those.
+
+    With ``chord`` in (0, 1) the factored matrix is kept while the iteration contracts that fast
+    (simplified Newton with Jacobian updates, as in the Newton iteration of implicit Runge-Kutta
+    codes: Hairer & Wanner, *Solving Ordinary Differential Equations II*, section IV.8): the update
+    after a Newton update reuses its matrix, and a new Jacobian is taken after an update with a kept
+    matrix that was more than ``chord`` times the one before it (an update that grew is undone
+    first).  Near the solution the kept matrix is within the first update of the iterate, so the
+    contraction |dx_k| / |dx_(k-1)| is of the order of that update; the stopping rule is Newton's
+    (the error after the last update is then far below it).  The result's ``step`` is the distance
+    from the point where the returned matrix was taken.
     """
     n = u0.size
     x = np.append(np.asarray(u0, dtype=float), float(p0))
@@ -330,36 +341,46 @@ def correct(
     if r <= tol:
         return NewtonResult(x[:n], float(x[n]), 0, r, Status.SUCCESS)
     previous = math.inf
+    lu: Any = None
+    moved = np.zeros(n + 1)  # x minus the point where lu was taken
+    kept = False  # the last update used the matrix of an earlier iterate
     for it in range(1, max_iter + 1):
-        try:
-            Fu, Fp = problem.derivatives(x[:n], x[n], F)
-        except ArithmeticError:
-            return NewtonResult(x[:n], float(x[n]), it - 1, r, Status.DIVERGED)
-        if border is None:
-            J, rhs = Fu, -F
-        else:
-            w, x_ref = border
-            J = bordered(Fu, Fp, w)
-            rhs = -np.append(F, float(w @ (x - x_ref)))
-        lu = factor(J, equilibrate=True)
         if lu is None:
-            return NewtonResult(x[:n], float(x[n]), it - 1, r, Status.SINGULAR)
+            try:
+                Fu, Fp = problem.derivatives(x[:n], x[n], F)
+            except ArithmeticError:
+                return NewtonResult(x[:n], float(x[n]), it - 1, r, Status.DIVERGED)
+            lu = factor(Fu if border is None else bordered(Fu, Fp, border[0]), equilibrate=True)
+            if lu is None:
+                return NewtonResult(x[:n], float(x[n]), it - 1, r, Status.SINGULAR)
+            moved[:] = 0.0
+            kept = False
+        rhs = -F if border is None else -np.append(F, float(border[0] @ (x - border[1])))
         dx = lu.solve(rhs)
         if border is None:
             dx = np.append(dx, 0.0)
+        before = (x, F, r)
         x = x + dx
         try:
             F = problem.F(x[:n], x[n])
         except ArithmeticError:
-            return NewtonResult(x[:n], float(x[n]), it, math.inf, Status.DIVERGED)
+            F = np.full(n, np.nan)
         r = _norm(F)
         step = _norm(dx)
+        moved += dx
+        bad = not (math.isfinite(r) and math.isfinite(step)) or step > _GROWTH * previous
+        if bad and kept:  # the kept matrix is too far away: undo, and take the Jacobian here
+            (x, F, r), lu = before, None
+            continue
         if not (math.isfinite(r) and math.isfinite(step)):
             return NewtonResult(x[:n], float(x[n]), it, math.inf, Status.DIVERGED)
         if r <= tol or step <= tol * max(1.0, _norm(x)):
-            return NewtonResult(x[:n], float(x[n]), it, r, Status.SUCCESS, lu, step)
-        if step > _GROWTH * previous:
+            return NewtonResult(x[:n], float(x[n]), it, r, Status.SUCCESS, lu, _norm(moved) if chord else step)
+        if bad:
             return NewtonResult(x[:n], float(x[n]), it, r, Status.DIVERGED)
+        if not chord or (kept and step > chord * previous):
+            lu = None
+        kept = lu is not None
         previous = step
     return NewtonResult(x[:n], float(x[n]), max_iter, r, Status.MAX_ITERATIONS)
 

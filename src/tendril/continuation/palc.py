@@ -13,11 +13,14 @@ Newton's method on the bordered system
 
 whose Jacobian [[F_u, F_p], [tau_k^T]] is regular at a fold, so the branch passes folds.  The
 tangent at x_{k+1} solves [[F_u, F_p], [tau_k^T]] t = (0, 1); its orientation follows the branch.
-That is the corrector's matrix (tangent predictor): when the corrector's last Newton update was
-below 1e-7 relative, the tangent is solved with its factorisation, exact to the size of that
-update, and no Jacobian is taken at the new point (points located by bisection always take it).
-The step grows by 1.5 after a step that converged in at most 3 iterations and halves after a failed
-one, down to ds_min (``STEP_TOO_SMALL``).
+That is the corrector's matrix: the corrector keeps its factorisation while Newton's method
+contracts by 10 or more per update (simplified Newton, :data:`_CHORD`), and when that matrix was
+taken within 2e-5 (relative) of the new point the tangent is solved with it (to about 1e-3
+relative: tests/test_finite_solve.py), and no Jacobian is taken at the new point, unless a test function changes sign there or the
+fold test is small (:data:`_FOLD_GUARD`): then the tangent and the tests come from the Jacobian at
+the point, so every special point is detected and located with exact test functions (points located
+by bisection always take it).  The step grows by 1.5 after a step that converged in at most 4
+updates and halves after a failed one, down to ds_min (``STEP_TOO_SMALL``).
 
 Test functions (Govaerts, *Numerical Methods for Bifurcations of Dynamical Equilibria*, 2000,
 chapter 4; BifurcationKit.jl): a fold is where the parameter component of the tangent changes
@@ -49,12 +52,20 @@ __all__ = ["palc", "switch_branch"]
 
 Array = NDArray[np.float64]
 
-_FAST = 3  # a step that converged in at most this many Newton iterations lets ds grow
+_FAST = 4  # a step that converged in at most this many updates lets ds grow
 _GROW = 1.5
-#: the tangent of a point comes from the corrector's last factored matrix (no new Jacobian) when the
-#: last Newton update was at most this, relative to max(1, ||x||_inf): the matrix is then that of
-#: the point to O(update), and so is the tangent
-_REUSE = 1e-7
+#: the corrector keeps its factored matrix while Newton's method contracts by this factor or more
+#: (:func:`~tendril.continuation.newton.correct`, ``chord``): a Jacobian costs several residuals here
+_CHORD = 0.1
+#: the tangent of a point comes from the corrector's last factored matrix (no new Jacobian) when that
+#: matrix was taken within this distance of the point, relative to max(1, ||x||_inf): the tangent is
+#: then that of the point to O(distance) (1e-3 relative on a 2-turn rod), enough for the predictor ...
+_REUSE = 2e-5
+#: ... and the test functions from it are kept unless either changes sign from the last point or
+#: falls below half its value there (heading for a zero), or |fold test| is below this: then the
+#: Jacobian at the point gives them, so that a zero of a test function near the point is seen by
+#: the exact test functions, and detected and located with them
+_FOLD_GUARD = 1e-2
 
 
 class _Norm:
@@ -147,17 +158,22 @@ class _Tracer:
         n = x_pred.size - 1
         s = self.settings
         res = correct(self.problem, x_pred[:n], x_pred[n], tol=s.tol, max_iter=s.max_iter,
-                      border=(self.norm.w * direction, x_pred))
+                      border=(self.norm.w * direction, x_pred), chord=_CHORD)
         self.last = res
         return Row(res.u, res.p, 0.0, res.residual, res.iterations, res.status), res.status
 
-    def step_tangent(self, row: Row, ref: Array) -> tuple[Array, float, float]:
-        """The tangent at the corrected point ``row`` whose corrector's border row was ``ref``: from
-        the corrector's last factored matrix when its last update was below :data:`_REUSE`
-        (relative), else from the Jacobian at the point (:func:`_tangent`)."""
-        res, x = self.last, _x(row)
+    def step_tangent(self, row: Row, last: Row) -> tuple[Array, float, float]:
+        """The tangent and test functions at the corrected point ``row`` reached from ``last`` (the
+        corrector's border row was last's tangent): from the corrector's last factored matrix when
+        it was taken within :data:`_REUSE` (relative) of the point and the tests keep their signs
+        (:data:`_FOLD_GUARD`), else from the Jacobian at the point (:func:`_tangent`)."""
+        res, x, ref = self.last, _x(row), last.tangent
+        assert ref is not None
         if res is not None and res.factored is not None and res.step <= _REUSE * max(1.0, float(np.max(np.abs(x)))):
-            return _tangent_from(res.factored, self.norm, x.size - 1, ref)
+            t, fold, bp = _tangent_from(res.factored, self.norm, x.size - 1, ref)
+            if fold * last.fold_test > 0 and bp * last.bp_test > 0 and abs(fold) >= max(_FOLD_GUARD, 0.5 * abs(
+                    last.fold_test)) and abs(bp) >= 0.5 * abs(last.bp_test):
+                return t, fold, bp
         return _tangent(self.problem, self.norm, x, ref)
 
     def point_at(self, base: Row, sigma: float) -> Row | None:
@@ -195,7 +211,7 @@ class _Tracer:
                 continue
             row.ds = ds
             if s.predictor != "secant":  # the corrector's border row was last.tangent's
-                row.tangent, row.fold_test, row.bp_test = self.step_tangent(row, last.tangent)
+                row.tangent, row.fold_test, row.bp_test = self.step_tangent(row, last)
             else:
                 row.tangent, row.fold_test, row.bp_test = _tangent(problem, self.norm, _x(row), last.tangent)
             if row.p > s.p_max or row.p < s.p_min:

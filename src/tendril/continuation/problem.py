@@ -154,7 +154,7 @@ class PALCSettings:
     """Settings of :func:`tendril.continuation.palc` (pseudo-arclength continuation).
 
     ``ds`` is the first arclength step, kept in [``ds_min``, ``ds_max``]: it grows by 1.5 after a step
-    that converged in at most 3 Newton iterations and halves after a failed one, and the run stops
+    that converged in at most 4 Newton updates and halves after a failed one, and the run stops
     with ``STEP_TOO_SMALL`` below ``ds_min``.  Arclength is measured in the norm
     ||(u, p)||^2 = (1 - theta) |u|^2 / n + theta p^2 (``theta`` weights the parameter; the 1/n makes
     the step independent of the discretisation).  The run stops where p leaves [``p_min``, ``p_max``]
