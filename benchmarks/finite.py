@@ -5,10 +5,10 @@ the ratio of each to its baseline measured in the same run:
 
 1. one equilibrium of a rod of ``--turns`` natural turns (default 10) from a neighbouring point
    (z/L = 0.6 from the solution at z/L = 0.61): ``solve_clamped(..., guess=neighbour)`` (with its
-   second-mesh error estimate), and the cost per point of the continuation below (one palc step:
-   predictor, Newton corrector, tangent);
+   second-mesh error estimate; and without it, ``estimate=False``);
 2. the one-perversion branch from the bifurcation to z/L = 0.2 (``branch_from_straight``, at least
-   200 points), and the same piece from ``force_extension`` with its table (once; ``--no-table``
+   200 points), with the shoots it makes per point (with the step derivatives: a Jacobian; without:
+   a residual), and the same piece from ``force_extension`` with its table (once; ``--no-table``
    skips it);
 3. the baseline: scipy ``solve_bvp`` with natural-parameter continuation on the same problem
    (tests/_finite_bvp.py: directors, secant predictor) over the same z values, per point.
@@ -60,6 +60,25 @@ def cpu(f, repeat: int) -> float:
     return statistics.median(out)
 
 
+def _count_shoots(f) -> dict[bool, int]:
+    """How many shoots ``f()`` makes, with and without the step derivatives."""
+    from tendril.numerics.collocation import GaussShooting
+
+    counts = {True: 0, False: 0}
+    shoot = GaussShooting.shoot
+
+    def counted(self, nodes, derivatives=True):  # type: ignore[no-untyped-def]
+        counts[bool(derivatives)] += 1
+        return shoot(self, nodes, derivatives)
+
+    GaussShooting.shoot = counted  # type: ignore[method-assign]
+    try:
+        f()
+    finally:
+        GaussShooting.shoot = shoot  # type: ignore[method-assign]
+    return counts
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--turns", type=float, default=10.0)
@@ -76,6 +95,8 @@ def main() -> None:
     near = solve_clamped(p, z=0.61 * L)
     one = cpu(lambda: solve_clamped(p, z=0.6 * L, guess=near), args.repeat)
     print(f"one equilibrium from a neighbour (solve_clamped, guess): {1e3 * one:.2f} ms (target 5 ms)")
+    bare = cpu(lambda: solve_clamped(p, z=0.6 * L, guess=near, estimate=False), args.repeat)
+    print(f"  the same without the second-mesh error estimate (estimate=False): {1e3 * bare:.2f} ms")
 
     # 2. the one-perversion branch
     settings = PALCSettings(ds=0.02, ds_max=0.8 * L / 280, tol=1e-10, max_steps=5000, p_min=0.2 * L)
@@ -88,6 +109,9 @@ def main() -> None:
     n = len(b)
     print(f"one-perversion branch to z/L = 0.2: {n} points in {t_branch:.3f} s ({1e3 * t_branch / n:.2f} ms per "
           f"point; target 1.5 s for >= 200 points)")
+    shoots = _count_shoots(branch)
+    print(f"  per point: {shoots[True] / n:.2f} shoots with the step derivatives (Jacobians), "
+          f"{shoots[False] / n:.2f} residual-only shoots")
 
     # 2b. the same piece as force_extension builds it: palc in runs of 16 points, and per point the
     # table (energy, perversion count, maximum curvature, stability indices, self-contact)

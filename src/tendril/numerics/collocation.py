@@ -335,11 +335,10 @@ class GaussShooting:
     (N+1, n), segment ends (M, n), segment derivatives (M, n, n)), or raises
     :class:`ConvergenceError` when a stage solve fails."""
 
+    #: the stage residual (relative to max(1, |K|)) every shoot solves to; the step derivatives are
+    #: those at these stages, exact to about this
     STAGE_TOL = 1e-13
     STAGE_ITER = 12
-    #: the clamped rod's stage residual (relative to max(1, |K|)) below which the sensitivities are
-    #: taken: the step derivatives are exact to about this
-    SENSITIVITY_TOL = 1e-10
 
     def __init__(self, system: ClampedSystem, s: NDArray, first: NDArray) -> None:
         if getattr(system, "kernel", None) != kn.CLAMPED:
@@ -360,6 +359,8 @@ class GaussShooting:
         self._Cqw, self._Cxq = np.zeros((N, m, 4, 6)), np.zeros((N, m, 3, 4))
         self._kept = False
         self._fresh = True
+        # (nodes, mesh values, segment ends) of the last successful shoot, whose stages Kst holds
+        self._last: tuple[bytes, NDArray, NDArray] | None = None
 
     def _start(self, nodes: NDArray) -> None:
         """Stages from the node states: K = g(X(node)) on its segment (and no sensitivities)."""
@@ -370,23 +371,44 @@ class GaussShooting:
 
     def _kernel(self, nodes: NDArray, warm: bool, derivatives: bool, Y: NDArray, ends: NDArray, Gs: NDArray
                 ) -> tuple[float, str]:
+        """The stage solves (:func:`tendril.numerics.kernels.gauss_shoot_clamped`), then with
+        ``derivatives`` the linearisation of every interval at the solved stages
+        (:meth:`_derivatives`): (largest relative stage residual, inf if failed; why)."""
         sysm = self.system
         try:
             worst = kn.gauss_shoot_clamped(nodes, self.first, self.hs, self.Kst, self._Sst, self._Yst, warm,
-                                           derivatives, self._kept, self._Fw, self._Fq, self._Pw, self._Pq,
-                                           self._Cqw, self._Cxq, sysm.reference, sysm.params, kn.GAUSS_A,
-                                           kn.GAUSS_B, self.STAGE_TOL, self.SENSITIVITY_TOL, self.STAGE_ITER, Y,
-                                           ends, Gs)
+                                           self._kept, self._Fw, self._Fq, self._Pw, self._Pq, self._Cqw, self._Cxq,
+                                           sysm.reference, sysm.params, kn.GAUSS_A, kn.GAUSS_B, self.STAGE_TOL,
+                                           self.STAGE_ITER, Y, ends)
+            if derivatives and worst < math.inf and not self._derivatives(Y, Gs):
+                return math.inf, " (a singular stage matrix)"
         except NUMERICAL_ERRORS as e:
             return math.inf, f" ({type(e).__name__}: {e})"
         return float(worst), ""
 
+    def _derivatives(self, Y: NDArray, Gs: NDArray) -> bool:
+        """The segment derivatives Gs at the stages Kst and mesh values ``Y`` of a shoot, and the
+        sensitivities and factors kept for the next one
+        (:func:`tendril.numerics.kernels.gauss_shoot_derivatives`); False when a stage matrix is
+        singular."""
+        sysm = self.system
+        return bool(kn.gauss_shoot_derivatives(self.first, self.hs, self.Kst, Y, self._Sst, self._Fw, self._Fq,
+                                               self._Pw, self._Pq, self._Cqw, self._Cxq, sysm.reference, sysm.params,
+                                               kn.GAUSS_A, kn.GAUSS_B, Gs))
+
     def shoot(self, nodes: NDArray, derivatives: bool = True) -> tuple[NDArray, NDArray, NDArray]:
         """(mesh values, segment ends, segment derivatives) from the node states ``nodes``; with
-        ``derivatives`` False the segment derivatives are not computed (NaN),
-        about a third of the work (:func:`tendril.numerics.kernels.gauss_shoot_clamped`)."""
+        ``derivatives`` False the segment derivatives are not computed (NaN): the same stage solves
+        without the linearisation of every interval after them, which is most of the work when the
+        stages were converged already (:func:`tendril.numerics.kernels.gauss_shoot_clamped`)."""
         n, N, M = self.system.dimension, self.hs.size, self.first.size - 1
         nodes = np.ascontiguousarray(nodes, dtype=float).reshape(M + 1, n)
+        key = nodes.tobytes()
+        if derivatives and self._last is not None and self._last[0] == key:
+            again = self._derivatives_again(self._last[1], self._last[2])
+            if again is not None:
+                return again
+        self._last = None
         Y, ends = np.empty((N + 1, n)), np.empty((M, n))
         Gs = np.empty((M, n, n)) if derivatives else np.full((M, n, n), np.nan)
         warm = not self._fresh
@@ -405,6 +427,24 @@ class GaussShooting:
                                    f"error {worst:.3g}){why}; take smaller continuation steps or a finer mesh",
                                    Status.DIVERGED)
         self._kept = self._kept or derivatives  # every interval's stage matrices are kept now
+        self._last = (key, Y.copy(), ends.copy())
+        return Y, ends, Gs
+
+    def _derivatives_again(self, Y: NDArray, ends: NDArray) -> tuple[NDArray, NDArray, NDArray] | None:
+        """:meth:`shoot` with derivatives at the nodes of the last shoot, which returned ``Y`` and
+        ``ends``: its stages are solved, only the derivatives are computed
+        (:func:`tendril.numerics.kernels.gauss_shoot_derivatives`); None when a stage matrix is
+        singular (then the whole shoot is done again, from fresh stages)."""
+        Y, ends = Y.copy(), ends.copy()
+        Gs = np.empty((ends.shape[0], ends.shape[1], ends.shape[1]))
+        try:
+            ok = self._derivatives(Y, Gs)
+        except NUMERICAL_ERRORS:
+            ok = False
+        if not ok:
+            self._fresh = True
+            return None
+        self._kept = True
         return Y, ends, Gs
 
 

@@ -1,7 +1,8 @@
 """Compiled kernels of the numerical methods (:mod:`tendril.numerics`), one module per method:
 the right-hand side and first integrals (:mod:`.system`), the DOP853 integrator
 (:mod:`.integrator`), the unstable manifold and shooting (:mod:`.manifold`), Gauss collocation
-(:mod:`.collocation`) and dense output (:mod:`.dense`).
+(:mod:`.collocation`, with the clamped rod's intervals linearised many at a time in
+:mod:`.batched`) and dense output (:mod:`.dense`).
 
 They are plain Python over NumPy arrays.  Nothing is compiled at import (``import tendril`` stays
 light); the first call of any kernel compiles all of them (:mod:`._jit`).  Only
@@ -17,6 +18,7 @@ HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 from ._jit import compile_all as compile_all  # noqa: E402
 from ._jit import jit as jit  # noqa: E402
+from .batched import *  # noqa: E402,F403
 from .collocation import *  # noqa: E402,F403
 from .dense import *  # noqa: E402,F403
 from .integrator import *  # noqa: E402,F403

@@ -62,7 +62,7 @@ _COMPILE_NOTE_AFTER_S = 1.0
 #: of one of them arms the compile message; the small kernels compiled on their own (a second or less)
 #: never do, nor a compilation that another line already announces (an unreadable cache entry, a
 #: read-only cache).
-ANNOUNCED = {"shoot", "shoot_labels", "dop853", "hermite_coefficients", "gauss_newton_system",
+ANNOUNCED = {"shoot", "shoot_labels", "dop853", "hermite_coefficients", "linearise_clamped", "gauss_newton_generic",
              "gauss_newton_kirchhoff"}
 
 #: the registered kernels, as (module name, function name, Python function)

@@ -11,12 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import jit
+from .batched import linearise_clamped
 from .clamped import clamped_jac, clamped_rhs
 from .system import dev_rhs, jac_dev
 
 __all__ = ["GAUSS_A", "GAUSS_B", "GAUSS_C", "KIRCHHOFF", "CLAMPED", "gauss_newton_system", "gauss_newton_kirchhoff",
            "gauss_stage_guess", "gauss_update", "gauss_step_maps",
-           "gauss_shoot_clamped", "bvp_banded_solve", "bvp_band_matrix"]
+           "gauss_newton_generic", "gauss_shoot_clamped", "gauss_shoot_derivatives", "gauss_segment_products",
+           "bvp_banded_solve", "bvp_band_matrix"]
 
 _GAUSS_M = 4
 #: the systems the kernels know (the ``kind`` argument)
@@ -175,7 +177,7 @@ def _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work):
     on the mesh value of x (those columns of S are zero).  Solved group by group (a fifth of the
     work of the full elimination).  Fills R as :func:`_interval` does; ``work`` is
     :func:`_clamped_work` (no allocation per interval), left with the factored Mw and Mq and their
-    pivots (:func:`_frozen_store`)."""
+    pivots (what :func:`.batched.linearise_clamped` keeps, many intervals at a time)."""
     m = Ga.shape[0]
     n = 13
     res_max = 0.0
@@ -335,35 +337,13 @@ def _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK):
 
 
 @jit
-def _frozen_store(work, J, i, Fw, Fq, Pw, Pq, Cqw, Cxq):
-    """Keep the factored stage matrices of interval i (left in ``work`` by :func:`_interval_clamped`)
-    and the coupling blocks dq'/dw, dx'/dq of J at its stages, for :func:`_frozen_correction`."""
-    Mw, Mq, pw, pq = work[0], work[2], work[6], work[7]
-    m = J.shape[0]
-    for a in range(Mw.shape[0]):
-        Pw[i, a] = pw[a]
-        for b in range(Mw.shape[1]):
-            Fw[i, a, b] = Mw[a, b]
-    for a in range(Mq.shape[0]):
-        Pq[i, a] = pq[a]
-        for b in range(Mq.shape[1]):
-            Fq[i, a, b] = Mq[a, b]
-    for j in range(m):
-        for a in range(4):
-            for b in range(6):
-                Cqw[i, j, a, b] = J[j, 3 + a, 7 + b]
-        for a in range(3):
-            for b in range(4):
-                Cxq[i, j, a, b] = J[j, a, 3 + b]
-
-
-@jit
 def _frozen_correction(y, Ki, h, Xs, p, Ga, i, Fw, Fq, Pw, Pq, Cqw, Cxq, Ystage, gv, dK, bw, bq, V, U, goal):
     """A simplified-Newton correction dK of the stages of interval i of the clamped rod: the exact
     stage residual, solved with the stage matrices of the last linearisation of that interval
-    (:func:`_frozen_store`; the block elimination of :func:`_stage_correction_clamped` with the
-    factors kept, no Jacobian and no factorisation).  Returns the largest stage residual; when it is
-    at most ``goal``, dK is not computed (zero)."""
+    (:func:`.batched.linearise_clamped` with ``keep``: Fw, Fq, Pw, Pq, and the coupling blocks
+    Cqw = dq'/dw, Cxq = dx'/dq at its stages; the block elimination of
+    :func:`_stage_correction_clamped` with the factors kept, no Jacobian and no factorisation).
+    Returns the largest stage residual; when it is at most ``goal``, dK is not computed (zero)."""
     m = Ga.shape[0]
     n = 13
     res = 0.0
@@ -454,7 +434,11 @@ def _interval(kind, y, Ki, h, Xs, p, Ga, M, R, J, Ystage, gv, work):
     return res_max, pm
 
 
-@jit
+#: the kept factors of :func:`.batched.linearise_clamped` where none are kept
+_NO_KEEP = (np.empty((0, 0, 0)), np.empty((0, 0, 0)), np.empty((0, 0), dtype=np.int64), np.empty((0, 0), dtype=np.int64),
+            np.empty((0, 0, 0, 0)), np.empty((0, 0, 0, 0)))
+
+
 def gauss_newton_system(kind, Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t_out):
     """Linearise the Gauss collocation equations of Y' = g(X* + Y) (system ``kind``) on every
     interval and eliminate the stage unknowns.
@@ -464,29 +448,57 @@ def gauss_newton_system(kind, Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out
     y_{i+1} = y_i + h sum_j b_j K_j.  With the Newton corrections dK = S_i dy_i + t_i the mesh
     equations become dy_{i+1} = G_i dy_i + c_i; this fills G_out (N, n, n), c_out (N, n) and
     S_out (N, n m, n), t_out (N, n m).  Returns (max residual, smallest pivot).
-    """
+
+    The clamped rod's intervals are linearised many at a time (:func:`.batched.linearise_clamped`,
+    the numbers of the scalar :func:`_interval_clamped`), the others one by one
+    (:func:`gauss_newton_generic`).  Plain Python over the two kernels, not a kernel: a kernel
+    calling :func:`.batched.linearise_clamped` would compile its code once more (some 10 s)."""
+    if kind != CLAMPED:
+        return gauss_newton_generic(kind, Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t_out)
+    N = hs.shape[0]
+    res, pm = np.empty(N), np.empty(N)
+    linearise_clamped(Ymesh, Kst, hs, Xs, p, Ga, S_out, t_out, res, pm, False, *_NO_KEEP)
+    rmesh = _condense(Ymesh, Kst, hs, Gb, S_out, t_out, G_out, c_out)
+    return max(float(np.max(res, initial=0.0)), rmesh), float(np.min(pm, initial=np.inf))
+
+
+@jit
+def gauss_newton_generic(kind, Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t_out):
+    """:func:`gauss_newton_system` interval by interval (:func:`_interval`), for any ``kind``."""
     N = hs.shape[0]
     m = Ga.shape[0]
     n = Ymesh.shape[1]
     nm = n * m
+    res_max = 0.0
+    pmin = np.inf
     M = np.empty((nm, nm))
     R = np.empty((nm, n + 1))
     J = np.empty((m, n, n))
     Ystage = np.empty(n)
     gv = np.empty(n)
     work = _clamped_work(m)
-    res_max = 0.0
-    pmin = np.inf
     for i in range(N):
-        h = hs[i]
-        rm, pm = _interval(kind, Ymesh[i], Kst[i], h, Xs, p, Ga, M, R, J, Ystage, gv, work)
+        rm, pm_i = _interval(kind, Ymesh[i], Kst[i], hs[i], Xs, p, Ga, M, R, J, Ystage, gv, work)
         res_max = max(res_max, rm)
-        pmin = min(pmin, pm)
+        pmin = min(pmin, pm_i)
         for row in range(nm):
             for r_ in range(n):
                 S_out[i, row, r_] = R[row, r_]
             t_out[i, row] = R[row, n]
-        # mesh equation residual y_i + h sum b_j K_j - y_{i+1} and its condensed form
+    return max(res_max, _condense(Ymesh, Kst, hs, Gb, S_out, t_out, G_out, c_out)), pmin
+
+
+@jit
+def _condense(Ymesh, Kst, hs, Gb, S, t, G_out, c_out):
+    """The mesh equations y_{i+1} = y_i + h sum_j b_j K_j with dK_i = S_i dy_i + t_i: G_out[i] =
+    I + h sum_j b_j S_ij and c_out[i] = y_i + h sum_j b_j (K_ij + t_ij) - y_{i+1}.  Returns the
+    largest mesh residual |y_i + h sum_j b_j K_ij - y_{i+1}|."""
+    N = hs.shape[0]
+    m = Gb.shape[0]
+    n = Ymesh.shape[1]
+    res_max = 0.0
+    for i in range(N):
+        h = hs[i]
         for q in range(n):
             acc = 0.0
             for j in range(m):
@@ -495,14 +507,14 @@ def gauss_newton_system(kind, Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out
             res_max = max(res_max, abs(rmesh))
             cc = rmesh
             for j in range(m):
-                cc += h * Gb[j] * t_out[i, n * j + q]
+                cc += h * Gb[j] * t[i, n * j + q]
             c_out[i, q] = cc
             for r_ in range(n):
                 g = 1.0 if r_ == q else 0.0
                 for j in range(m):
-                    g += h * Gb[j] * S_out[i, n * j + q, r_]
+                    g += h * Gb[j] * S[i, n * j + q, r_]
                 G_out[i, q, r_] = g
-    return res_max, pmin
+    return res_max
 
 
 @jit
@@ -648,8 +660,8 @@ def _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv):
 
 
 @jit
-def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kept, Fw, Fq, Pw, Pq, Cqw, Cxq, Xs, p,
-                        Ga, Gb, tol, s_tol, max_iter, Ymesh_out, Yend_out, Gseg_out):
+def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, kept, Fw, Fq, Pw, Pq, Cqw, Cxq, Xs, p, Ga, Gb, tol,
+                        max_iter, Ymesh_out, Yend_out):
     """Multiple shooting with Gauss steps for the clamped rod (n = 13): segment k starts at Ynodes[k]
     on mesh point first[k] (first[-1] = N) and is integrated step by step, from the stages Kst
     (updated in place), to mesh point first[k + 1]; cheaper from one call to the next.
@@ -660,30 +672,20 @@ def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kep
     * Simplified Newton: while they contract, stage corrections with the factored stage matrices of
       the interval's last linearisation (:func:`_frozen_correction`; ``kept``: Fw, Fq, Pw, Pq, Cqw,
       Cxq hold them), then Newton corrections (:func:`_stage_correction_clamped`), until the stage
-      residual (:func:`_stage_residual_clamped`, relative to max(1, |K|)) is below ``s_tol``
-      (``tol`` without ``derivatives``).
-    * With ``derivatives``: one linearisation there (:func:`_interval_clamped`, which refreshes the
-      kept matrices) gives S_i and G_i = I + h sum_j b_j S_ij, exact to O(s_tol), and a last
-      correction, after which the residual must be below ``tol``; Gseg_out (M, 13, 13) the segment
-      derivatives, the products of the G_i.  Without: no linearisation, Gseg_out and Sst untouched (Yst is updated:
-      the next predictor is still of first order).
+      residual (:func:`_stage_residual_clamped`, relative to max(1, |K|)) is below ``tol``.
 
     Fills the mesh values Ymesh_out (N+1, 13) (a node's row is the node) and the segment ends
-    Yend_out (M, 13) (Yend_out[k] - Ynodes[k + 1] is the shooting defect).  Returns the largest final stage residual
-    relative to max(1, |K|) (inf: a singular stage system, or ``max_iter`` iterations without
-    convergence)."""
+    Yend_out (M, 13) (Yend_out[k] - Ynodes[k + 1] is the shooting defect), and Yst (the next
+    predictor is of first order even without new sensitivities); the derivatives at the returned
+    stages are :func:`gauss_shoot_derivatives`.  Returns the largest final stage residual relative
+    to max(1, |K|) (inf: a singular stage system, or ``max_iter`` iterations without convergence)."""
     M = first.shape[0] - 1
     m = Ga.shape[0]
     n = 13
-    nm = n * m
-    R = np.empty((nm, n + 1))
     J = np.empty((m, n, n))
     Ystage = np.empty(n)
     gv = np.empty(n)
     work = _clamped_work(m)
-    Gi = np.empty((n, n))
-    Gacc = np.empty((n, n))
-    tmp = np.zeros((n, n))
     dK = np.empty((m, n))
     dy = np.empty(n)
     y = np.empty(n)
@@ -696,8 +698,6 @@ def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kep
         for q in range(n):
             y[q] = Ynodes[k, q]
             Ymesh_out[first[k], q] = y[q]
-            for r_ in range(n):
-                Gacc[q, r_] = 1.0 if q == r_ else 0.0
         for i in range(first[k], first[k + 1]):
             h = hs[i]
             Ki = Kst[i]
@@ -714,7 +714,7 @@ def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kep
             for j in range(m):
                 for q in range(n):
                     big = max(big, abs(Ki[j, q]))
-            goal = (s_tol if derivatives else tol) * big
+            goal = tol * big
             res = np.inf  # the residual before the last correction: an upper bound of the one after it
             if kept:
                 prev = np.inf
@@ -734,35 +734,16 @@ def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kep
             if res > goal:
                 res = _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv)
             it = 0
-            while True:
-                if res > (s_tol if derivatives else tol) * big:
-                    if it >= max_iter:
-                        return np.inf
-                    pm = _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK)
-                    if pm == 0.0:
-                        return np.inf
-                    for j in range(m):
-                        for q in range(n):
-                            Ki[j, q] += dK[j, q]
-                    it += 1
-                    res = _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv)
-                    continue
-                if not derivatives:
-                    break
-                # S at stages within the residual s_tol of the solution, and a last correction
-                _, pm = _interval_clamped(y, Ki, h, Xs, p, Ga, R, J, Ystage, gv, work)
-                if pm == 0.0:
-                    return np.inf
-                _frozen_store(work, J, i, Fw, Fq, Pw, Pq, Cqw, Cxq)
-                for j in range(m):
-                    for q in range(n):
-                        Ki[j, q] += R[n * j + q, n]
-                it += 1
-                res = _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv)
-                if res <= tol * big:
-                    break
+            while res > goal:
                 if it >= max_iter:
                     return np.inf
+                if _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK) == 0.0:
+                    return np.inf
+                for j in range(m):
+                    for q in range(n):
+                        Ki[j, q] += dK[j, q]
+                it += 1
+                res = _stage_residual_clamped(y, Ki, h, Xs, p, Ga, Ystage, gv)
             worst = max(worst, res / big)
             for q in range(n):
                 Yst[i, q] = y[q]
@@ -770,23 +751,59 @@ def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kep
                 for j in range(m):
                     acc += Gb[j] * Ki[j, q]
                 Ymesh_out[i + 1, q] = y[q] + h * acc
-            if not derivatives:
-                for q in range(n):
-                    y[q] = Ymesh_out[i + 1, q]
-                continue
-            for row in range(nm):
-                for r_ in range(n):
-                    Sst[i, row, r_] = R[row, r_]
+                y[q] = Ymesh_out[i + 1, q]
+        for q in range(n):
+            Yend_out[k, q] = y[q]
+    return worst
+
+
+def gauss_shoot_derivatives(first, hs, Kst, Ymesh, Sst, Fw, Fq, Pw, Pq, Cqw, Cxq, Xs, p, Ga, Gb, Gseg_out):
+    """The derivatives of the shoot :func:`gauss_shoot_clamped` at the stages Kst and mesh values
+    Ymesh it returned: the linearisation of every interval (:func:`.batched.linearise_clamped`,
+    many intervals at a time) gives the stage sensitivities Sst = dK_i/dy_i (the next predictor),
+    the kept factors Fw, Fq, Pw, Pq, Cqw, Cxq (the next simplified Newton) and the step derivatives
+    G_i = I + h sum_j b_j S_ij, the derivatives of the discrete step maps at these stages (exact to
+    their residual); Gseg_out (M, 13, 13) the segment derivatives, the products of the G_i
+    (:func:`gauss_segment_products`).  Returns False when a stage matrix is singular.  Plain Python
+    over the two kernels (see :func:`gauss_newton_system`)."""
+    N = hs.shape[0]
+    res, pm = np.empty(N), np.empty(N)
+    t = np.empty((N, Sst.shape[1]))  # the Newton corrections at the converged stages: not needed
+    linearise_clamped(Ymesh, Kst, hs, Xs, p, Ga, Sst, t, res, pm, True, Fw, Fq, Pw, Pq, Cqw, Cxq)
+    if not np.all(pm > 0.0):
+        return False
+    gauss_segment_products(first, hs, Gb, Sst, Gseg_out)
+    return True
+
+
+@jit
+def gauss_segment_products(first, hs, Gb, Sst, Gseg_out):
+    """Gseg_out[k] = G_{i1 - 1} ... G_{i0} (i0 = first[k], i1 = first[k + 1]) with the step
+    derivatives G_i = I + h sum_j b_j S_ij.  They are block triangular in (x, q, w) (the stages see
+    neither x nor, in w, q): row q has non-zero entries from column lo on only, and so have the
+    products."""
+    M = first.shape[0] - 1
+    m = Gb.shape[0]
+    n = 13
+    Gi = np.empty((n, n))
+    Gacc = np.empty((n, n))
+    tmp = np.zeros((n, n))
+    hb = np.empty(m)
+    for k in range(M):
+        for q in range(n):
+            for r_ in range(n):
+                Gacc[q, r_] = 1.0 if q == r_ else 0.0
+        for i in range(first[k], first[k + 1]):
+            for j in range(m):
+                hb[j] = hs[i] * Gb[j]
             for q in range(n):
-                for r_ in range(n):
+                lo = 0 if q < 3 else (3 if q < 7 else 7)
+                for r_ in range(lo, n):
                     g = 1.0 if r_ == q else 0.0
                     for j in range(m):
-                        g += h * Gb[j] * R[n * j + q, r_]
+                        g += hb[j] * Sst[i, n * j + q, r_]
                     Gi[q, r_] = g
             for q in range(n):
-                y[q] = Ymesh_out[i + 1, q]
-                # the step derivatives are block triangular in (x, q, w): row q has non-zero
-                # entries from column lo on only, and so has the product
                 lo = 0 if q < 3 else (3 if q < 7 else 7)
                 for r_ in range(lo, n):
                     acc = 0.0
@@ -797,11 +814,8 @@ def gauss_shoot_clamped(Ynodes, first, hs, Kst, Sst, Yst, warm, derivatives, kep
                 for r_ in range(n):
                     Gacc[q, r_] = tmp[q, r_]
         for q in range(n):
-            Yend_out[k, q] = y[q]
-            if derivatives:
-                for r_ in range(n):
-                    Gseg_out[k, q, r_] = Gacc[q, r_]
-    return worst
+            for r_ in range(n):
+                Gseg_out[k, q, r_] = Gacc[q, r_]
 
 
 @jit
