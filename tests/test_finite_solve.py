@@ -41,6 +41,22 @@ def test_solution_certifies_itself(one):
     assert np.max(np.abs(dX - cm.rhs(one.state(s), ROD))) < 1e-7
 
 
+def test_state_between_mesh_points_is_the_flow_of_the_ode(one):
+    """Between mesh points the solution is the Gauss step from the mesh point on the left: it agrees
+    with an independent integration of (26)-(31) (scipy DOP853 at rtol 1e-13) from that mesh value
+    to the discretisation error, and on the mesh it is the mesh value."""
+    from scipy.integrate import solve_ivp
+
+    rng = np.random.default_rng(3)
+    i = rng.integers(0, one.s.size - 1, 12)
+    frac = rng.uniform(0.05, 1.0, 12)
+    for k, f in zip(i, frac, strict=True):
+        s0, s1 = one.s[k], one.s[k] + f * (one.s[k + 1] - one.s[k])
+        ode = solve_ivp(lambda _, X: cm.rhs(X, ROD), (s0, s1), one.Y[k], method="DOP853", rtol=1e-13, atol=1e-13)
+        assert np.max(np.abs(one.state(s1) - ode.y[:, -1])) < 1e-10
+    np.testing.assert_allclose(one.state(one.s[5:9]), one.Y[5:9], rtol=0, atol=1e-14)
+
+
 def test_two_meshes_agree(one):
     fine = solve_clamped(P2, z=one.z, guess=one, intervals=2 * (int(1.5 * (one.s.size - 1)) // 2))
     assert fine.tension == pytest.approx(one.tension, abs=1e-8)

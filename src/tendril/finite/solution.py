@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validate import ParameterError
+from .._validate import ConvergenceError, ParameterError, Status
 from ..model import clamped as cm
 from ..model.kirchhoff import moment
 from ..model.rod import Rod
@@ -45,6 +45,10 @@ if TYPE_CHECKING:
 __all__ = ["ClampedSolution", "ClampedDiagnostics", "ClampedTangent", "make_solution", "SOLUTION_KEYS"]
 
 #: the keys of :meth:`ClampedSolution.to_dict` (scalars), in order
+#: the relative stage residual of the Gauss steps that evaluate a solution between its mesh points
+#: (:meth:`ClampedSolution.state`): the state is then exact to about h times this
+STAGE_TOL = 1e-14
+
 SOLUTION_KEYS = ("K", "Lambda", "Gamma", "tau0", "L", "turns", "z", "T", "rotation", "torque", "perversions",
                  "max_curvature", "energy", "Tw", "Wr", "Lk", "bc_residual", "norm_drift", "wrench_drift",
                  "drift", "error_estimate", "intervals")
@@ -158,9 +162,13 @@ class ClampedSolution(RodSolution):
         K0 = system.rhs(self._spline()(c.ravel())).reshape(flat.size, kn.GAUSS_C.size, 13)
         K0 = np.ascontiguousarray(K0)
         out = np.empty((flat.size, 13))
-        G = np.empty((flat.size, 13, 13))
-        kn.gauss_step_maps(kn.CLAMPED, y0, K0, np.ascontiguousarray(h), system.reference, system.params,
-                           kn.GAUSS_A, kn.GAUSS_B, 1e-15, 12, out, G)
+        worst = kn.gauss_partial_steps(y0, K0, np.ascontiguousarray(h), system.reference, system.params,
+                                       kn.GAUSS_A, kn.GAUSS_B, STAGE_TOL, 12, out)
+        if not worst <= STAGE_TOL:
+            raise ConvergenceError(f"evaluating the clamped rod between mesh points: the Gauss stage equations "
+                                   f"did not converge (relative residual {worst:.3g} > {STAGE_TOL:g}); the "
+                                   "solution's mesh is too coarse for its curvature: solve again with more "
+                                   "intervals", Status.DIVERGED)
         return out.reshape(x.shape + (13,))
 
     def _spline(self) -> Any:

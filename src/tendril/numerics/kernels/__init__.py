@@ -2,7 +2,8 @@
 the right-hand side and first integrals (:mod:`.system`), the DOP853 integrator
 (:mod:`.integrator`), the unstable manifold and shooting (:mod:`.manifold`), Gauss collocation
 (:mod:`.collocation`, with the clamped rod's intervals linearised many at a time in
-:mod:`.batched`) and dense output (:mod:`.dense`).
+:mod:`.batched`, and evaluated between its mesh points by :mod:`.evaluation`) and dense output
+(:mod:`.dense`).
 
 They are plain Python over NumPy arrays.  Nothing is compiled at import (``import tendril`` stays
 light); the first call of any kernel compiles all of them (:mod:`._jit`).  Only
@@ -21,6 +22,7 @@ from ._jit import jit as jit  # noqa: E402
 from .batched import *  # noqa: E402,F403
 from .collocation import *  # noqa: E402,F403
 from .dense import *  # noqa: E402,F403
+from .evaluation import *  # noqa: E402,F403
 from .integrator import *  # noqa: E402,F403
 from .manifold import *  # noqa: E402,F403
 from .system import *  # noqa: E402,F403
