@@ -48,3 +48,25 @@ def test_system_object_wraps_the_kernel():
     np.testing.assert_allclose(sysm.rhs(Y), rhs(sysm.reference + Y, rod), atol=1e-14)
     with pytest.raises(ValueError):
         sysm.reference[0] = 1.0  # read-only
+
+
+@pytest.mark.parametrize("n", [3, 8, 24])
+def test_kept_lu_factors_solve_with_pivoting(n):
+    """The stage-matrix factors kept by the Gauss kernels (``_lu_factor_solve``, getrf's convention)
+    solve new right-hand sides (``_lu_apply``) as numpy.linalg.solve does, also where partial pivoting
+    reorders the rows (random matrices without a dominant diagonal)."""
+    from tendril.numerics.kernels import collocation as kc
+
+    rng = np.random.default_rng(n)
+    swapped = 0
+    for _ in range(20):
+        A, b = rng.standard_normal((n, n)), rng.standard_normal(n)
+        M, R, piv = A.copy(), rng.standard_normal((n, 2)), np.zeros(n, dtype=np.int64)
+        R0 = R.copy()
+        kc._lu_factor_solve(M, R, piv)
+        swapped += bool(np.any(piv != np.arange(n)))
+        x = b.copy()
+        kc._lu_apply(M, piv, x)
+        np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(R, np.linalg.solve(A, R0), rtol=1e-9, atol=1e-9)
+    assert swapped >= 15  # most of them needed row swaps

@@ -146,12 +146,15 @@ def _lu_factor_solve(M, R, piv):
 
 @jit
 def _lu_apply(M, piv, b):
-    """Solve with the factors of :func:`_lu_factor_solve`: b (n,) is overwritten by M^-1 b."""
+    """Solve with the factors of :func:`_lu_factor_solve`: b (n,) is overwritten by M^-1 b.  The
+    factorisation swaps whole rows, multipliers included (getrf's P A = L U), so all the row swaps
+    are applied to b first (getrs), then the two triangular solves."""
     n = M.shape[0]
     for c in range(n):
         p = piv[c]
         if p != c:
             b[c], b[p] = b[p], b[c]
+    for c in range(n):
         for r in range(c + 1, n):
             b[r] -= M[r, c] * b[c]
     for c in range(n - 1, -1, -1):
