@@ -240,8 +240,7 @@ def _lapack_band_solve(G: NDArray, c: NDArray, BL: NDArray, rL: NDArray, BR: NDA
     for further right-hand sides)."""
     from scipy.linalg.lapack import dgbsv
 
-    ab, b, kl, ku = kn.bvp_band_matrix(G, c, BL, rL, BR, rR)
-    amax = float(np.max(np.abs(ab)))
+    ab, b, kl, ku, amax = kn.bvp_band_matrix(G, c, BL, rL, BR, rR)
     lu, piv, x, info = dgbsv(kl, ku, ab, b, overwrite_ab=True, overwrite_b=True)
     if info != 0 or not amax > 0:
         return np.zeros((G.shape[0] + 1, G.shape[1])), 0.0, (lu, piv, kl, ku)

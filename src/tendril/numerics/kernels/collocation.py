@@ -847,9 +847,19 @@ def gauss_update(Ymesh, Kst, dy, S, t):
 
 
 @jit
+def _larger(amax, v):
+    """max(amax, |v|), and NaN once either is NaN (the band matrix of a failed linearisation)."""
+    a = abs(v)
+    if amax != amax or a != a:
+        return np.nan
+    return a if a > amax else amax
+
+
+@jit
 def bvp_band_matrix(G, c, BL, rL, BR, rR):
     """The band system of :func:`bvp_banded_solve` in LAPACK's ``gbsv`` storage: returns
-    (ab (2 kl + ku + 1, n), Fortran-ordered, b (n,), kl, ku) with ab[kl + ku + i - j, j] = a_ij."""
+    (ab (2 kl + ku + 1, n), Fortran-ordered, b (n,), kl, ku, the largest |entry|, NaN if an entry
+    is not finite) with ab[kl + ku + i - j, j] = a_ij."""
     N = G.shape[0]
     d = G.shape[1]
     kL = BL.shape[0]
@@ -859,9 +869,11 @@ def bvp_band_matrix(G, c, BL, rL, BR, rR):
     off = kl + ku
     ab = np.zeros((n, 2 * kl + ku + 1)).T  # Fortran order: what gbsv takes without a copy, and the
     b = np.empty(n)                          # entries of one column are neighbours in memory
+    amax = 1.0  # the identity blocks
     for r in range(kL):
         for q in range(d):
             ab[off + r - q, q] = BL[r, q]
+            amax = _larger(amax, BL[r, q])
         b[r] = rL[r]
     for i in range(N):
         for q in range(d):
@@ -869,6 +881,7 @@ def bvp_band_matrix(G, c, BL, rL, BR, rR):
             for q2 in range(d):
                 col = d * i + q2
                 ab[off + row - col, col] = -G[i, q, q2]
+                amax = _larger(amax, G[i, q, q2])
             col = d * i + d + q
             ab[off + row - col, col] += 1.0
             b[row] = c[i, q]
@@ -877,8 +890,9 @@ def bvp_band_matrix(G, c, BL, rL, BR, rR):
         for q in range(d):
             col = d * N + q
             ab[off + row - col, col] = BR[r, q]
+            amax = _larger(amax, BR[r, q])
         b[row] = rR[r]
-    return ab, b, kl, ku
+    return ab, b, kl, ku, amax
 
 
 @jit
