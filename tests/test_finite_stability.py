@@ -205,3 +205,15 @@ def test_descent_from_the_unstable_state_reaches_a_stable_one(branch2: list) -> 
     assert end_position(d.frames, L / SEG) == pytest.approx([0.0, 0.0, z], abs=1e-12)
     st = stability_of_frames(d.frames, L, ROD)
     assert st.index_displacement == 0 and st.multiplier[2] == pytest.approx(d.multiplier[2], abs=1e-8)
+
+
+@pytest.mark.parametrize("angle", [1e-9, 1e-3, 0.3, 1.5, 2.9, 3.1])
+def test_rotation_vector_of_segment_rotations(angle):
+    """The rotation vector that gives the discrete curvatures inverts scipy's Rodrigues map
+    (Rotation.from_rotvec) to rounding, for tiny angles, the segment sizes used and near pi."""
+    from tendril.finite.stability import _logv
+
+    rng = np.random.default_rng(int(1e3 * angle) + 1)
+    axis = rng.standard_normal((200, 3))
+    v = axis / np.linalg.norm(axis, axis=1)[:, None] * angle * rng.uniform(0.5, 1.0, (200, 1))
+    np.testing.assert_allclose(_logv(Rotation.from_rotvec(v).as_matrix()), v, rtol=0, atol=4e-15)
