@@ -62,50 +62,11 @@ def _system_jac(kind, Y, Xs, p, J):
 
 
 @jit
-def _lu_solve_inplace(M, R):
-    """Solve M X = R (M n x n, R n x k) by Gaussian elimination with partial pivoting; R is
-    overwritten by X, M by its factors.  Returns the smallest pivot magnitude."""
-    n = M.shape[0]
-    k = R.shape[1]
-    pmin = np.inf
-    for c in range(n):
-        piv = c
-        best = abs(M[c, c])
-        for r in range(c + 1, n):
-            if abs(M[r, c]) > best:
-                best = abs(M[r, c])
-                piv = r
-        pmin = min(pmin, best)
-        if best == 0.0:
-            return 0.0
-        if piv != c:
-            for j in range(n):
-                M[c, j], M[piv, j] = M[piv, j], M[c, j]
-            for j in range(k):
-                R[c, j], R[piv, j] = R[piv, j], R[c, j]
-        inv = 1.0 / M[c, c]
-        for r in range(c + 1, n):
-            f = M[r, c] * inv
-            if f != 0.0:
-                for j in range(c + 1, n):
-                    M[r, j] -= f * M[c, j]
-                for j in range(k):
-                    R[r, j] -= f * R[c, j]
-    for c in range(n - 1, -1, -1):
-        inv = 1.0 / M[c, c]
-        for j in range(k):
-            acc = R[c, j]
-            for q in range(c + 1, n):
-                acc -= M[c, q] * R[q, j]
-            R[c, j] = acc * inv
-    return pmin
-
-
-@jit
 def _lu_factor_solve(M, R, piv):
-    """:func:`_lu_solve_inplace` that keeps the factorisation: on return M holds U and, below the
-    diagonal, the multipliers of L, and piv[c] the row swapped with row c at step c (LAPACK getrf's
-    convention), for :func:`_lu_apply`.  The same arithmetic as :func:`_lu_solve_inplace`."""
+    """Solve M X = R (M n x n, R n x k) by Gaussian elimination with partial pivoting, R overwritten
+    by X; on return M holds U and, below the diagonal, the multipliers of L, and piv[c] the row
+    swapped with row c at step c (LAPACK getrf's convention), for :func:`_lu_apply`.  Returns the
+    smallest pivot magnitude (0: singular)."""
     n = M.shape[0]
     k = R.shape[1]
     pmin = np.inf
@@ -301,7 +262,7 @@ def _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK):
                     Mw[row, 6 * l + b] = f * J[j, 7 + a, 7 + b]
             Mw[row, row] += 1.0
             bw[row, 0] = dK[j, 7 + a]
-    pm = _lu_solve_inplace(Mw, bw)
+    pm = _lu_factor_solve(Mw, bw, work[6])
     bq = Bq[:, 10:11]
     for j in range(m):
         for b in range(6):
@@ -320,7 +281,7 @@ def _stage_correction_clamped(y, Ki, h, Xs, p, Ga, J, Ystage, gv, work, dK):
             for b in range(6):
                 acc += J[j, 3 + a, 7 + b] * V[b, 0]
             bq[row, 0] = acc
-    pm = min(pm, _lu_solve_inplace(Mq, bq))
+    pm = min(pm, _lu_factor_solve(Mq, bq, work[7]))
     for j in range(m):
         for b in range(4):
             acc = 0.0
@@ -433,7 +394,7 @@ def _interval(kind, y, Ki, h, Xs, p, Ga, M, R, J, Ystage, gv, work):
             M[row, row] += 1.0
             for r_ in range(n):
                 R[row, r_] = J[j, q, r_]
-    pm = _lu_solve_inplace(M, R)
+    pm = _lu_factor_solve(M, R, np.empty(M.shape[0], dtype=np.int64))
     return res_max, pm
 
 
@@ -540,6 +501,7 @@ def gauss_newton_kirchhoff(Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t
     J = np.empty((m, 6, 6))
     Ystage = np.empty(6)
     gv = np.empty(6)
+    piv = np.empty(nm, dtype=np.int64)
     res_max = 0.0
     pmin = np.inf
     for i in range(N):
@@ -567,7 +529,7 @@ def gauss_newton_kirchhoff(Ymesh, Kst, hs, Xs, p, Ga, Gb, G_out, c_out, S_out, t
                 M[row, row] += 1.0
                 for r_ in range(6):
                     R[row, r_] = J[j, q, r_]
-        pm = _lu_solve_inplace(M, R)
+        pm = _lu_factor_solve(M, R, piv)
         pmin = min(pmin, pm)
         for row in range(nm):
             for r_ in range(6):
