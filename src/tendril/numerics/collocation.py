@@ -8,7 +8,8 @@ on a given mesh with separated boundary conditions (:mod:`tendril.numerics.bc`) 
 points per interval (order 8 at the mesh points).  Gauss methods conserve quadratic first
 integrals exactly, and I1, I2, I3 are quadratic, so a discrete orbit stays on the level set fixed
 at one end.  The stage unknowns are eliminated interval by interval and the mesh corrections
-solved as one band system (:func:`tendril.numerics.kernels.bvp_banded_solve`).  The
+solved as one band system (:func:`tendril.numerics.kernels.bvp_banded_solve`; for the clamped rod
+on segment nodes, :func:`_segment_solve`).  The
 discretisation error is estimated from a second solution on every other mesh point (error ratio
 2^8).
 
@@ -98,13 +99,17 @@ class BandLinearisation:
     """The band LU factors (LAPACK ``dgbsv``: ``lu``, ``piv``, ``kl``, ``ku``) of the collocation
     Jacobian of the last Newton step and its stage maps S (dK_i = S_i dy_i on interval i), for the
     derivative of a solution with respect to a parameter p of the right boundary condition
-    (:meth:`sensitivity`): one band back substitution, no new linearisation."""
+    (:meth:`sensitivity`): one band back substitution, no new linearisation.  For the clamped rod
+    the factors are of the equations on the segment nodes ``nodes`` and the mesh values follow
+    from the step derivatives ``G`` (:func:`_segment_solve`)."""
 
     lu: NDArray
     piv: NDArray
     kl: int
     ku: int
     S: NDArray
+    G: NDArray | None = None
+    nodes: NDArray | None = None
 
     def sensitivity(self, right_dp: NDArray) -> tuple[NDArray, NDArray]:
         """(dY/dp (N+1, n), dK/dp (N, m, n)) from d right(Y(b); p) / dp (``right_dp``, shape
@@ -113,12 +118,18 @@ class BandLinearisation:
         from scipy.linalg.lapack import dgbtrs
 
         N, d = self.S.shape[0], self.S.shape[2]
-        b = np.zeros(d * (N + 1))
+        rows = N + 1 if self.nodes is None else self.nodes.size
+        b = np.zeros(d * rows)
         b[b.size - right_dp.size:] = -right_dp
         x, info = dgbtrs(self.lu, self.kl, self.ku, b, self.piv)
         if info != 0:
             raise ValueError(f"dgbtrs failed (info = {info})")
-        dY = x.reshape(N + 1, d)
+        if self.nodes is None:
+            dY = x.reshape(N + 1, d)
+        else:
+            assert self.G is not None
+            dY = np.empty((N + 1, d))
+            kn.expand_segments(self.G, np.zeros((N, d)), self.nodes, self.nodes.size - 1, x.reshape(-1, d), dY)
         dK = np.einsum("ijk,ik->ij", self.S, dY[:-1]).reshape(N, self.S.shape[1] // d, d)
         return dY, dK
 
@@ -160,7 +171,7 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
     floor = 16.0 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(Xs))))
     target = max(1e-3 * tol, floor)
     why = ""
-    lin: tuple[NDArray, NDArray, int, int] | None = None
+    lin: tuple[NDArray, NDArray, int, int, NDArray, NDArray] | None = None
     for it in range(1, max_iter + 1):
         try:
             if kind == kn.KIRCHHOFF:  # the 6-D kernel of fixed size (the n-generic one is slower)
@@ -169,8 +180,8 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
                 res, pmin = kn.gauss_newton_system(kind, Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
             rL, BL = bc.left(Y[0])
             rR, BR = bc.right(Y[-1])
-            if kind == kn.CLAMPED:  # the 13-D band (bandwidth 38): LAPACK's gbsv, the same elimination, faster
-                dy, cond, lin = _lapack_band_solve(G, c, BL, -rL, BR, -rR)
+            if kind == kn.CLAMPED:  # the 13-D system: on the segment nodes, by LAPACK's gbsv
+                dy, cond, lin = _segment_solve(G, c, BL, -rL, BR, -rR)
             else:
                 dy, cond = kn.bvp_banded_solve(G, c, BL, -rL, BR, -rR)
         except NUMERICAL_ERRORS as e:  # a floating-point failure is a failed Newton step
@@ -222,29 +233,45 @@ def _first_stages(kind: int, guess: Callable[[NDArray], NDArray], s: NDArray, hs
 
 
 def _converged(s: NDArray, Y: NDArray, Kst: NDArray, it: int, res: float, step: float,
-               history: list[tuple[float, float]], lin: tuple[NDArray, NDArray, int, int] | None,
+               history: list[tuple[float, float]], lin: tuple[NDArray, NDArray, int, int, NDArray, NDArray] | None,
                S: NDArray) -> BVPSolution:
     """The converged solution with its stages, the factored last linearisation (band LAPACK path)
     and the observed quadratic constant max step_(k+1) / step_k^2."""
     steps = [h[1] for h in history]
     ratios = [b / a**2 for a, b in zip(steps[:-1], steps[1:], strict=True) if a > 0.0]
-    band = None if lin is None else BandLinearisation(*lin, S)
+    band = None if lin is None else BandLinearisation(*lin[:4], S, G=lin[5], nodes=lin[4])
     return BVPSolution(s, Y, it, res, step, math.nan, stages=Kst, linearisation=band,
                        newton_constant=max(ratios) if ratios else math.nan)
 
 
-def _lapack_band_solve(G: NDArray, c: NDArray, BL: NDArray, rL: NDArray, BR: NDArray, rR: NDArray
-                       ) -> tuple[NDArray, float, tuple[NDArray, NDArray, int, int]]:
-    """:func:`tendril.numerics.kernels.bvp_banded_solve` by LAPACK ``dgbsv`` (band LU with partial
-    pivoting): (dy, smallest pivot / largest entry (0 when singular), the factors (lu, piv, kl, ku)
-    for further right-hand sides)."""
+#: the largest entry of a segment's product of step derivatives (:func:`_segment_solve`): the
+#: recurrence inside a segment amplifies rounding by at most this factor
+SEGMENT_GROWTH = 100.0
+
+
+def _segment_solve(G: NDArray, c: NDArray, BL: NDArray, rL: NDArray, BR: NDArray, rR: NDArray
+                   ) -> tuple[NDArray, float, tuple[NDArray, NDArray, int, int, NDArray, NDArray]]:
+    """BL dy_0 = rL, dy_{i+1} - G_i dy_i = c_i, BR dy_N = rR for the 13-D clamped rod, on segment
+    nodes (:mod:`tendril.numerics.kernels.segments`: products up to :data:`SEGMENT_GROWTH`, the
+    node equations by LAPACK ``dgbsv``, band LU with partial pivoting, then the recurrence inside
+    the segments): (dy, smallest pivot / largest entry of the node system (0 when singular), the
+    factors (lu, piv, kl, ku, nodes, G) for further right-hand sides).  Some 4x less work than the
+    band system of all mesh points (:func:`tendril.numerics.kernels.bvp_band_matrix`) with the same
+    pivoting across the segments (docs/benchmarks.md)."""
     from scipy.linalg.lapack import dgbsv
 
-    ab, b, kl, ku, amax = kn.bvp_band_matrix(G, c, BL, rL, BR, rR)
+    N, d = G.shape[0], G.shape[1]
+    P, q, nodes = np.empty((N, d, d)), np.empty((N, d)), np.empty(N + 1, dtype=np.int64)
+    M = kn.condense_segments(G, c, SEGMENT_GROWTH, P, q, nodes)
+    nodes = nodes[:M + 1]
+    ab, b, kl, ku, amax = kn.bvp_band_matrix(P[:M], q[:M], BL, rL, BR, rR)
     lu, piv, x, info = dgbsv(kl, ku, ab, b, overwrite_ab=True, overwrite_b=True)
+    lin = (lu, piv, kl, ku, nodes, G)
     if info != 0 or not amax > 0:
-        return np.zeros((G.shape[0] + 1, G.shape[1])), 0.0, (lu, piv, kl, ku)
-    return x.reshape(G.shape[0] + 1, G.shape[1]), float(np.min(np.abs(lu[kl + ku]))) / amax, (lu, piv, kl, ku)
+        return np.zeros((N + 1, d)), 0.0, lin
+    dy = np.empty((N + 1, d))
+    kn.expand_segments(G, c, nodes, M, x.reshape(M + 1, d), dy)
+    return dy, float(np.min(np.abs(lu[kl + ku]))) / amax, lin
 
 
 def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[NDArray], NDArray], *,

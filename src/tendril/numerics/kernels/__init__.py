@@ -2,7 +2,8 @@
 the right-hand side and first integrals (:mod:`.system`), the DOP853 integrator
 (:mod:`.integrator`), the unstable manifold and shooting (:mod:`.manifold`), Gauss collocation
 (:mod:`.collocation`, with the clamped rod's intervals linearised many at a time in
-:mod:`.batched`, and evaluated between its mesh points by :mod:`.evaluation`) and dense output
+:mod:`.batched`, its Newton systems solved on segment nodes by :mod:`.segments`, and evaluated
+between its mesh points by :mod:`.evaluation`) and dense output
 (:mod:`.dense`).
 
 They are plain Python over NumPy arrays.  Nothing is compiled at import (``import tendril`` stays
@@ -25,4 +26,5 @@ from .dense import *  # noqa: E402,F403
 from .evaluation import *  # noqa: E402,F403
 from .integrator import *  # noqa: E402,F403
 from .manifold import *  # noqa: E402,F403
+from .segments import *  # noqa: E402,F403
 from .system import *  # noqa: E402,F403
