@@ -57,6 +57,23 @@ def test_state_between_mesh_points_is_the_flow_of_the_ode(one):
     np.testing.assert_allclose(one.state(one.s[5:9]), one.Y[5:9], rtol=0, atol=1e-14)
 
 
+def test_topology_samples_are_within_the_spline_error_of_the_solution(one):
+    """The perversion count, the turns and the maximum-curvature bracket sample the quintic spline
+    of the mesh values: within 1e-5 of the solution's own state (an O(h^6) interpolation error, on
+    meshes of 0.3 / rate), and the maximum curvature is then the solution's, found by an
+    independent bounded search on ``state``."""
+    from scipy.optimize import minimize_scalar
+
+    s, X = one._dense()
+    assert s.size == 16 * (one.s.size - 1) + 1
+    assert np.max(np.abs(X - one.state(s))) < 1e-5
+    c = np.hypot(X[:, 10], X[:, 11])
+    i = int(np.argmax(c))
+    r = minimize_scalar(lambda q: -math.hypot(*one.state(q)[10:12]), bounds=(s[i - 1], s[i + 1]), method="bounded",
+                        options={"xatol": 1e-11})
+    assert one.max_curvature == pytest.approx(-r.fun, rel=1e-11)
+
+
 def test_two_meshes_agree(one):
     fine = solve_clamped(P2, z=one.z, guess=one, intervals=2 * (int(1.5 * (one.s.size - 1)) // 2))
     assert fine.tension == pytest.approx(one.tension, abs=1e-8)

@@ -54,6 +54,8 @@ SOLUTION_KEYS = ("K", "Lambda", "Gamma", "tau0", "L", "turns", "z", "T", "rotati
                  "drift", "error_estimate", "intervals")
 
 _GL5 = np.polynomial.legendre.leggauss(5)
+#: samples per mesh interval of the perversion count, the turns and the maximum-curvature bracket
+DENSE_STEPS = 16
 
 
 @dataclass(frozen=True)
@@ -185,11 +187,14 @@ class ClampedSolution(RodSolution):
         return self._stage_cache["spline"]
 
     def _dense(self) -> tuple[NDArray, NDArray]:
-        """The states on 16 equal steps per mesh interval (cached; the perversion count samples
-        them all, the maximum curvature every other one)."""
+        """Samples on :data:`DENSE_STEPS` equal steps per mesh interval (cached) of the quintic
+        spline of the mesh values, for the perversion count, the turns and the bracket of the
+        maximum curvature: within O(h^6) of the solution (2e-6 on the benchmark's 10-turn rod, the
+        turns to 1e-6) for a twentieth of the cost of :meth:`state` (1.1 ms against 26 ms for
+        the 4865 samples of that rod)."""
         if "dense" not in self._stage_cache:
-            s = np.linspace(0.0, self.problem.L, 16 * (self.s.size - 1) + 1)
-            self._stage_cache["dense"] = (s, self.state(s))
+            s = np.linspace(0.0, self.problem.L, DENSE_STEPS * (self.s.size - 1) + 1)
+            self._stage_cache["dense"] = (s, np.asarray(self._spline()(s)))
         return self._stage_cache["dense"]
 
     def evaluate(self, s: ArrayLike) -> NDArray:
@@ -249,20 +254,28 @@ class ClampedSolution(RodSolution):
 
     @cached_property
     def max_curvature(self) -> float:
-        """max over [0, L] of sqrt(kappa1^2 + kappa2^2), refined by a parabola through the best sample."""
-        s16, X16 = self._dense()
-        s, c = s16[::2], np.hypot(*X16[::2, 10:12].T)
+        """max over [0, L] of sqrt(kappa1^2 + kappa2^2): the largest dense sample, refined to the
+        zero of its derivative kappa1 kappa1' + kappa2 kappa2' (kappa' from (29)-(31)) between the
+        neighbouring samples by Brent's method (to 1e-13 in s), where they bracket it."""
+        s, X = self._dense()
+        c = np.hypot(X[:, 10], X[:, 11])
         i = int(np.argmax(c))
-        if 0 < i < s.size - 1:
-            h = s[1] - s[0]
-            c0, c1, c2 = c[i - 1], c[i], c[i + 1]
-            den = c0 - 2 * c1 + c2
-            if den < 0:
-                t = 0.5 * (c0 - c2) / den
-                t = float(np.clip(t, -1.0, 1.0))
-                st = self.state(s[i] + t * h)
-                return float(max(c1, math.hypot(st[10], st[11])))
-        return float(c[i])
+        best = float(c[i])
+        if not 0 < i < s.size - 1:
+            return best
+
+        def slope(x: float) -> float:
+            st = self.state(x)
+            dk = cm.rhs(st, self.rod)[10:12]
+            return float(st[10] * dk[0] + st[11] * dk[1])
+
+        a, b = float(s[i - 1]), float(s[i + 1])
+        if slope(a) > 0.0 > slope(b):
+            from scipy.optimize import brentq  # not at import time
+
+            st = self.state(brentq(slope, a, b, xtol=1e-13))
+            best = max(best, math.hypot(st[10], st[11]))
+        return best
 
     @cached_property
     def perversions(self) -> int:

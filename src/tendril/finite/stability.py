@@ -169,7 +169,7 @@ def _local_derivatives(frames: NDArray, h: float, rod: Rod) -> tuple[NDArray, ND
     pairs = [(i, j) for i in range(6) for j in range(i + 1, 6)]
     for i, j in pairs:
         stencils += [eps * (E[i] + E[j]), eps * (E[i] - E[j]), eps * (-E[i] + E[j]), -eps * (E[i] + E[j])]
-    P = np.array(stencils)[:, None, :] * np.ones((1, N, 1))  # (S, N, 6)
+    P = np.array(stencils)[:, None, :]  # (S, 1, 6): the same rotations for every segment
     e = segment_energies(frames, h, rod, P[..., 0:3], P[..., 3:6])  # (S, N)
     e0 = e[0]
     g = np.empty((N, 6))
@@ -287,17 +287,23 @@ def constrained_hessian(frames: NDArray, length: float, rod: Rod, control: str =
     return Z.T @ H @ Z, Z, lam
 
 
-def _index(disc: _Discrete, rows: NDArray) -> int:
-    """neg(H) - neg(rows H^-1 rows^T) (Haynsworth), H banded."""
+def _indices(disc: _Discrete, G: NDArray) -> tuple[int, int]:
+    """(index under displacement control, under force control): neg(H) - neg(rows H^-1 rows^T)
+    (Haynsworth) with the rows G of x(L) and G[:2] of its transverse part; H banded, its inertia
+    and H^-1 G^T computed once for both (the force-control Schur complement is the leading 2 x 2
+    block of the displacement-control one)."""
     from scipy.linalg import eig_banded, solve_banded
 
     ab = disc.banded()
     w = eig_banded(ab, lower=False, eigvals_only=True, select="v", select_range=(-np.inf, 0.0))
     neg_H = int(w.size)
-    X = solve_banded((5, 5), _full_band(ab), rows.T)
-    S = rows @ X
-    neg_S = int(np.sum(np.linalg.eigvalsh(0.5 * (S + S.T)) < 0.0))
-    return neg_H - neg_S
+    S = G @ solve_banded((5, 5), _full_band(ab), G.T)
+    S = 0.5 * (S + S.T)
+
+    def neg(M: NDArray) -> int:
+        return int(np.sum(np.linalg.eigvalsh(M) < 0.0))
+
+    return neg_H - neg(S), neg_H - neg(S[:2, :2])
 
 
 def _full_band(ab: NDArray) -> NDArray:
@@ -319,8 +325,9 @@ def stability_of_frames(frames: NDArray, length: float, rod: Rod, *, tension: fl
     if frames.ndim != 3 or frames.shape[1:] != (3, 3) or frames.shape[0] < 4:
         raise ParameterError(f"frames has shape {frames.shape}; valid: (N + 1, 3, 3) with N >= 3")
     disc, lam, G = _lagrangian(frames, length, rod, tension)
-    idx_T = _index(disc, G[:2])
-    idx_z = 0 if disc.straight else _index(disc, G)
+    idx_z, idx_T = _indices(disc, G)
+    if disc.straight:
+        idx_z = 0
     return Stability(idx_z, idx_T, lam, disc.gradient_residual, frames.shape[0] - 1, disc.straight)
 
 

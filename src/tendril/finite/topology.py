@@ -97,19 +97,26 @@ def handedness_segments(s: NDArray, X: NDArray, rod: Rod, turn_length: float) ->
             else:
                 merged.append(r)
         runs = merged
-    # boundaries: the zero of tau between consecutive runs (linear interpolation)
+    # boundaries: the zero of tau between consecutive runs, by linear interpolation next to the
+    # sample of smallest |tau| between them (that sample itself where tau only grazes zero)
     cuts = [float(s[0])]
     for a, b in zip(runs[:-1], runs[1:], strict=True):
         lo, hi = int(a[1]), int(b[0])
-        j = lo + int(np.argmin(np.abs(tau[lo:hi + 1])))
-        cuts.append(float(s[j]))
+        cuts.append(_zero_near(s, tau, lo + int(np.argmin(np.abs(tau[lo:hi + 1])))))
     cuts.append(float(s[-1]))
-    dphi = _azimuth_steps(X)
-    out = []
-    for (c0, c1), r in zip(zip(cuts[:-1], cuts[1:], strict=True), runs, strict=True):
-        i0, i1 = int(np.searchsorted(s, c0)), min(int(np.searchsorted(s, c1)), s.size - 1)
-        out.append(Segment(c0, c1, int(r[2]), float(np.sum(dphi[i0:i1]) / (2 * math.pi))))
-    return tuple(out)
+    # turns: the azimuth of d3 summed along the samples, interpolated linearly at the cuts
+    phi = np.concatenate([[0.0], np.cumsum(_azimuth_steps(X))])
+    return tuple(Segment(c0, c1, int(r[2]), float(np.interp(c1, s, phi) - np.interp(c0, s, phi)) / (2 * math.pi))
+                 for (c0, c1), r in zip(zip(cuts[:-1], cuts[1:], strict=True), runs, strict=True))
+
+
+def _zero_near(s: NDArray, tau: NDArray, j: int) -> float:
+    """The zero of the linear interpolant of tau on the sample step next to sample j where tau
+    changes sign (s[j] if neither neighbouring step has a sign change)."""
+    for k in (j, j - 1):
+        if 0 <= k < s.size - 1 and tau[k] * tau[k + 1] < 0.0:
+            return float(s[k] + (s[k + 1] - s[k]) * tau[k] / (tau[k] - tau[k + 1]))
+    return float(s[j])
 
 
 def fuller_writhe(weights: NDArray, X: NDArray) -> float:
