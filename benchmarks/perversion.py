@@ -171,8 +171,12 @@ def one_pass(T: float | None = None, *, mu: float | None = None, rtol: float, ta
         batch = (chart.Qu, chart.Au, chart.LT, chart.LinvT, labels, sh.START_DISTANCE, sub.Xs, p, sub.Qc,
                  float(rtol), sh.initial_step(sub), step, 1e9, 1, S, Y, out)
         return median_time(lambda: _kernels.shoot_labels(*batch), repeat)
+    # trees with shooting.NEWTON_STEP pass the longest step to the kernel (one specialisation for
+    # the Newton shots and the scan)
+    newton = getattr(sh, "NEWTON_STEP", None)
+    steps = (sh.initial_step(sub),) if newton is None else (sh.initial_step(sub), newton)
     args = (chart.Qu, chart.Au, chart.LT, chart.LinvT, float(label), sh.START_DISTANCE, sub.Xs, p, sub.Qc,
-            float(rtol), sh.initial_step(sub), 1e9, 1, 1 if tangent else 0, S, Y)
+            float(rtol), *steps, 1e9, 1, 1 if tangent else 0, S, Y)
     return median_time(lambda: _kernels.shoot(*args), repeat)
 
 

@@ -184,7 +184,7 @@ def shoot(rod: Rod, sub: Subspaces, chart: Chart, label: float, *, rtol: float, 
         S, Yo = buffers.get(cap)
         try:
             st, n, G, dG, _, X = kn.shoot(chart.Qu, chart.Au, chart.LT, chart.LinvT, float(label), START_DISTANCE,
-                                          sub.Xs, p, sub.Qc, float(rtol), initial_step(sub),
+                                          sub.Xs, p, sub.Qc, float(rtol), initial_step(sub), NEWTON_STEP,
                                           float(s_max), int(crossing), 1 if derivative else 0, S, Yo)
         except NUMERICAL_ERRORS as e:
             return _failed_shot(label, f"{type(e).__name__} in the shot from label {float(label):.12g}: {e}")
@@ -386,6 +386,8 @@ SHORT_RATE = 0.05
 #: below ~1 where the tail oscillates at a rate near 1 (half period pi); only slower oscillations
 #: (towards T*) reach this bound.
 SCAN_STEP = 2.0
+#: Longest step of the shots of :func:`shoot` (the Newton iteration).
+NEWTON_STEP = 1.0
 
 
 def _length_factor(sub: Subspaces, rate: float) -> float:

@@ -53,7 +53,7 @@ __all__ = ["jit", "compile_all", "note", "user_cache_root", "COMPILE_ESTIMATE_S"
 
 #: What compiling the kernels of one solve into an empty cache takes (seconds, shooting then
 #: collocation, on a 2-core machine: benchmarks/perversion.py); said in the compile message.
-COMPILE_ESTIMATE_S = (10, 6)
+COMPILE_ESTIMATE_S = (8, 5)
 
 #: seconds a compilation may run before the message is written
 _COMPILE_NOTE_AFTER_S = 1.0

@@ -256,17 +256,14 @@ def manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0):
 
 
 @jit
-def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, s_max, crossing, nv, S_out, Y_out):
-    """One shot: start on W^u(X+) at ``label``, integrate (steps up to 1) to the ``crossing``-th
-    downward crossing of F1 = 0 and return (status, n_nodes, G = F2 there, dG/dlabel, s*, X(s*)).
+def shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, h_max, s_max, crossing, nv, S_out, Y_out):
+    """One shot: start on W^u(X+) at ``label``, integrate (steps up to ``h_max``) to the
+    ``crossing``-th downward crossing of F1 = 0 and return (status, n_nodes, G = F2 there,
+    dG/dlabel, s*, X(s*)).  The kernel of both the Newton shots (called from Python, ``nv`` = 1)
+    and the scan (:func:`shoot_labels`, ``nv`` = 0): one compiled specialisation for both, with
+    the same argument types (a wrapper for each would compile and load the integrator once more).
 
     With s*(label) fixed by F1(s*) = 0: dG/dlabel = Z2 - F2' Z1 / F1' (Z = dY/dlabel)."""
-    return _shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, 1.0, s_max, crossing, nv, S_out, Y_out)
-
-
-@jit
-def _shoot(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, rtol, h0, h_max, s_max, crossing, nv, S_out, Y_out):
-    """:func:`shoot` with steps up to ``h_max``."""
     W0 = np.empty(12)
     manifold_start(Qu, Au, LT, LinvT, label, eps, Xs, p, Qc, W0)
     X = np.empty(6)
@@ -300,8 +297,8 @@ def shoot_labels(Qu, Au, LT, LinvT, labels, eps, Xs, p, Qc, rtol, h0, h_max, s_m
     shoots them again)."""
     nv = crossing - crossing  # run-time 0: the signature of shoot called from Python
     for k in range(labels.shape[0]):
-        st, n, G, dG, s, X = _shoot(Qu, Au, LT, LinvT, labels[k], eps, Xs, p, Qc, rtol, h0, h_max, s_max, crossing,
-                                    nv, S_out, Y_out)
+        st, n, G, dG, s, X = shoot(Qu, Au, LT, LinvT, labels[k], eps, Xs, p, Qc, rtol, h0, h_max, s_max, crossing,
+                                   nv, S_out, Y_out)
         out[k, 0] = st
         out[k, 1] = G
         out[k, 2] = X[2]

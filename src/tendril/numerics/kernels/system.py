@@ -112,9 +112,10 @@ def level_set2(Xs, p, Y, r, Gr):
         Gr[1, j] = 2 * (a[j] + Y[j])
 
 
-@jit
 def fixed_point_jacobian(Xs, p):
-    """g'(X*) (6, 6) at the fixed point X* (eqs. (26)-(31) differentiated)."""
+    """g'(X*) (6, 6) at the fixed point X* (eqs. (26)-(31) differentiated).  Plain Python over
+    :func:`jac_dev`: a compiled wrapper would compile jac_dev's code once more (0.6 s of a first
+    solve's compilation) and load one more kernel in every process."""
     J = np.empty((6, 6))
-    jac_dev(np.zeros(6), Xs, p, J)
+    jac_dev(np.zeros(6), np.asarray(Xs, dtype=float), p, J)
     return J
