@@ -375,16 +375,16 @@ def test_one_step_coarse_estimate_is_the_converged_one(one):
     """The second-mesh solve stops after one Newton step when the quadratic bound (a margin times
     the constant observed on the fine mesh) times the step squared is below 1e-3 tol: its
     solution agrees with the coarse solve iterated to the plain stopping rule."""
-    from tendril.finite.solve import _coarse_guess, _coarse_solve
+    from tendril.finite.solve import _coarse_solve
     from tendril.numerics.bc import ClampedEnds
-    from tendril.numerics.collocation import ClampedSystem, solve_collocation
+    from tendril.numerics.collocation import ClampedSystem, coarse_guess, solve_collocation
 
     bc = ClampedEnds("z", z=one.z - 0.01 * P2.L)  # a neighbour's fine solve: a few Newton steps
     fine = solve_collocation(ClampedSystem(ROD), bc, one.s, lambda x: one.state(x), tol=1e-10)
     assert fine.iterations >= 3 and math.isfinite(fine.newton_constant) and fine.newton_constant > 0
     quick = _coarse_solve(P2, bc, fine, 1e-10)
-    full = solve_collocation(ClampedSystem(ROD), bc, one.s[::2], _coarse_guess(P2, one.s, np.asarray(fine.Y)),
-                             tol=1e-10)
+    full = solve_collocation(ClampedSystem(ROD), bc, one.s[::2], coarse_guess(ClampedSystem(ROD), one.s,
+                                                                               np.asarray(fine.Y)), tol=1e-10)
     assert quick.iterations == 1 < full.iterations
     # both within 1e-3 tol of the coarse discrete solution (measured apart: 5.9e-14, rounding)
     assert np.max(np.abs(quick.Y - full.Y)) <= 2e-13

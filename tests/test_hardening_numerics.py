@@ -432,3 +432,23 @@ def test_contact_extremes_found_by_the_fuzz_sweep():
         contact.is_admissible("", 0.1, 0.5)
     for D in (1.0, 1e308):
         assert contact.optimal_helix(D).pitch_over_radius == pytest.approx(2.512047247, abs=1e-9)
+
+
+def test_one_step_coarse_solve_of_a_half_perversion_is_the_converged_one():
+    """The second-mesh solve of the error estimate stops after one Newton step when the quadratic
+    bound from the fine mesh's observed constant allows it (collocation.solve_coarse): its solution
+    agrees with the coarse solve iterated to the plain stopping rule, on a half perversion above T*."""
+    from tendril.numerics.bc import HeteroclinicHalfOrbit
+    from tendril.numerics.collocation import coarse_guess, solve_coarse, solve_collocation
+    from tendril.numerics.system import KirchhoffSystem
+
+    pv = solve_perversion(ROD, 1.3)
+    assert pv.diagnostics.method == "collocation"
+    system, bc = KirchhoffSystem(pv._urod, pv._sub.Xs), HeteroclinicHalfOrbit(pv._urod, pv._sub)
+    mesh = np.linspace(pv._s[0], 0.0, 2 * (pv._s.size // 2) + 1)  # even: every other point ends at 0 too
+    fine = solve_collocation(system, bc, mesh, lambda u: 1.001 * pv._half(np.minimum(u, 0.0)), tol=1e-10)
+    assert fine.iterations >= 3 and math.isfinite(fine.newton_constant)
+    quick = solve_coarse(system, bc, fine, tol=1e-10)
+    full = solve_collocation(system, bc, fine.s[::2], coarse_guess(system, fine.s, np.asarray(fine.Y)), tol=1e-10)
+    assert quick.iterations == 1 < full.iterations
+    assert np.max(np.abs(quick.Y - full.Y)) <= 1e-13

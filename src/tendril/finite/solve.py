@@ -23,7 +23,7 @@ where the neighbour itself is 0.63 away, three Newton steps instead of four), an
 itself if that fails (near a fold in p).  The second mesh starts from the fine solution, within
 the coarse discretisation error, and stops after one step when the quadratic bound
 NEWTON_MARGIN max(C, 1) step^2 (C the constant observed on the fine mesh) is below 1e-3 tol
-(:func:`_coarse_solve`).
+(:func:`tendril.numerics.collocation.solve_coarse`).
 """
 
 from __future__ import annotations
@@ -38,7 +38,14 @@ from numpy.typing import NDArray
 from .._validate import ConvergenceError, ParameterError, Status, check_int, check_real
 from ..model import clamped as cm
 from ..numerics.bc import ClampedEnds
-from ..numerics.collocation import SAFETY, BVPSolution, ClampedSystem, cubic_hermite, solve_collocation
+from ..numerics.collocation import (
+    SAFETY,
+    BVPSolution,
+    ClampedSystem,
+    cubic_hermite,
+    solve_coarse,
+    solve_collocation,
+)
 from .equations import ClampedEquations, default_mesh
 from .linear import TRANSVERSE, critical_tensions
 from .problem import ClampedRod
@@ -144,18 +151,6 @@ def newton_clamped(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Call
 def _hermite(problem: ClampedRod, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
     """Cubic Hermite interpolant of mesh values (slopes from the ODE), as a Newton guess."""
     return cubic_hermite(ClampedSystem(problem.rod), s, Y)
-
-
-def _coarse_guess(problem: ClampedRod, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
-    """Newton guess for the solve on every other point of ``s``: the quintic interpolating spline of
-    the mesh values Y (accurate to the order-8 discretisation error), so that the coarse stages
-    start within O(h^6) and not the O(h^4) of :func:`_hermite` (one Newton iteration fewer: 3 -> 2
-    on a 10-turn rod); the cubic Hermite on meshes of fewer than 8 points."""
-    if s.size < 8:
-        return _hermite(problem, s, Y)
-    from scipy.interpolate import make_interp_spline
-
-    return make_interp_spline(s, Y, k=5)
 
 
 def _guess_function(problem: ClampedRod, guess: Any) -> Callable[[NDArray], NDArray]:
@@ -297,11 +292,6 @@ def equidistributed_mesh(s: NDArray, local_error: NDArray, intervals: int) -> ND
     return np.interp(np.linspace(0.0, cum[-1], intervals + 1), cum, s)
 
 
-#: the factor on the quadratic convergence constant measured on the fine mesh that bounds the
-#: coarse mesh's (the same equations, half the intervals) in the one-step stopping rule
-NEWTON_MARGIN = 100.0
-
-
 def _prediction(problem: ClampedRod, guess: Any, bc: ClampedEnds, s: NDArray
                 ) -> tuple[Callable[[NDArray], NDArray], NDArray] | None:
     """The first-order predictor from a guess that carries its tangent on the same mesh
@@ -339,18 +329,8 @@ def _tangent(bc: ClampedEnds, sol: BVPSolution) -> ClampedTangent | None:
 
 
 def _coarse_solve(problem: ClampedRod, bc: ClampedEnds, fine: BVPSolution, tol: float) -> BVPSolution:
-    """Newton on every other point of the fine mesh from the fine solution (its quintic spline:
-    :func:`_coarse_guess`).  The start is within the coarse discretisation error, so the first
-    step is of that size and quadratic convergence leaves C step^2 after it; C is bounded by
-    NEWTON_MARGIN max(C_fine, 1), C_fine the constant observed on the fine mesh (the same equations
-    on twice the intervals), and one step suffices when that bound times step^2 is below 1e-3 tol
-    (:func:`solve_collocation`, ``newton_constant``; measured on a 10-turn rod: C_fine = 0.24,
-    first coarse step 1.5e-9, bound 2e-16)."""
-    C = fine.newton_constant
-    bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
-    return solve_collocation(ClampedSystem(problem.rod), bc, fine.s[::2],
-                             _coarse_guess(problem, np.asarray(fine.s), np.asarray(fine.Y)), tol=tol,
-                             newton_constant=bound)
+    """The second-mesh solve of the error estimate (:func:`tendril.numerics.collocation.solve_coarse`)."""
+    return solve_coarse(ClampedSystem(problem.rod), bc, fine, tol=tol)
 
 
 def _solve_refined(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callable[[NDArray], NDArray],

@@ -38,7 +38,8 @@ from .manifold import Subspaces
 from .system import NUMERICAL_ERRORS, KirchhoffSystem, kernel_params
 
 __all__ = ["BVPSolution", "BandLinearisation", "solve_collocation", "collocate", "solve_half_orbit", "collocate_half_orbit",
-           "mesh_step", "MESH_STEP", "FAST_STEP", "SAFETY", "ClampedSystem", "GaussShooting", "cubic_hermite"]
+           "mesh_step", "MESH_STEP", "FAST_STEP", "SAFETY", "ClampedSystem", "GaussShooting", "cubic_hermite",
+           "coarse_guess", "solve_coarse", "NEWTON_MARGIN"]
 
 #: Mesh step in units of 1/|lambda| (lambda the slowest unstable eigenvalue of X+): the order-8
 #: scheme then meets 1e-10 with margin (the error estimate refines the mesh if not).
@@ -274,6 +275,39 @@ def _segment_solve(G: NDArray, c: NDArray, BL: NDArray, rL: NDArray, BR: NDArray
     return dy, float(np.min(np.abs(lu[kl + ku]))) / amax, lin
 
 
+#: the factor on the quadratic convergence constant measured on the fine mesh that bounds the
+#: coarse mesh's (the same equations, half the intervals) in the one-step stopping rule of
+#: :func:`solve_coarse`
+NEWTON_MARGIN = 100.0
+
+
+def coarse_guess(system: KirchhoffSystem | ClampedSystem, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
+    """Newton guess for the solve on every other point of ``s``: the quintic interpolating spline of
+    the mesh values Y (accurate to the order-8 discretisation error), so that the coarse stages
+    start within O(h^6) and not the O(h^4) of :func:`cubic_hermite` (on a 10-turn clamped rod one
+    Newton iteration fewer); the cubic Hermite on meshes of fewer than 8 points."""
+    if s.size < 8:
+        return cubic_hermite(system, s, Y)
+    from scipy.interpolate import make_interp_spline
+
+    return make_interp_spline(s, Y, k=5)
+
+
+def solve_coarse(system: KirchhoffSystem | ClampedSystem, bc: BoundaryConditions, fine: BVPSolution, *,
+                 tol: float, throw: bool = True) -> BVPSolution:
+    """Newton on every other point of the fine mesh from the fine solution (:func:`coarse_guess`),
+    for the error estimate.  The start is within the coarse discretisation error, so the first step
+    is of that size and quadratic convergence leaves C step^2 after it; C is bounded by
+    NEWTON_MARGIN max(C_fine, 1), C_fine the constant observed on the fine mesh (the same equations
+    on twice the intervals), and one step suffices when that bound times step^2 is below 1e-3 tol
+    (:func:`solve_collocation`, ``newton_constant``; measured on a 10-turn clamped rod: C_fine =
+    0.24, first coarse step 1.5e-9, bound 2e-16; on the half perversions of a family 3 steps -> 1)."""
+    C = fine.newton_constant
+    bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
+    return solve_collocation(system, bc, fine.s[::2], coarse_guess(system, np.asarray(fine.s), np.asarray(fine.Y)),
+                             tol=tol, throw=throw, newton_constant=bound)
+
+
 def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[NDArray], NDArray], *,
               interval: tuple[float, float], step: float, tol: float, max_refine: int = 3,
               safety: float = SAFETY, throw: bool = True) -> BVPSolution:
@@ -296,7 +330,7 @@ def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[
         fine = solve_collocation(system, bc, s, guess, tol=tol, throw=throw)
         if not fine.ok:
             return fine
-        coarse = solve_collocation(system, bc, s[::2], cubic_hermite(system, fine.s, fine.Y), tol=tol, throw=throw)
+        coarse = solve_coarse(system, bc, fine, tol=tol, throw=throw)
         if not coarse.ok:
             return coarse
         est = float(np.max(np.abs(coarse.Y - fine.Y[::2]))) / 255.0
