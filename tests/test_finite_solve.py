@@ -74,6 +74,31 @@ def test_topology_samples_are_within_the_spline_error_of_the_solution(one):
     assert one.max_curvature == pytest.approx(-r.fun, rel=1e-11)
 
 
+def test_shape_is_read_from_the_state_and_equals_the_integrated_frame(one):
+    """rod_shape of a clamped solution reads its quaternion and centerline (no integration) and
+    agrees with the frame integrated again from its curvatures by the sixth-order Magnus scheme of
+    tendril.geometry.frame (a solution without frames_at: the same evaluate, a second method)."""
+    from tendril.geometry.frame import rod_shape
+    from tendril.model.solution import RodSolution
+
+    class CurvaturesOnly(RodSolution):
+        rod = ROD
+        domain = one.domain
+        tension = one.tension
+        turn_length = one.turn_length
+        core_half_length = one.core_half_length
+
+        def evaluate(self, s):
+            return one.evaluate(s)
+
+    s = np.linspace(0.0, P2.L, 201)
+    read, integrated = rod_shape(one, s, place=False), rod_shape(CurvaturesOnly(), s, max_step=0.02, place=False)
+    assert read.n_steps == 0 < integrated.n_steps
+    assert np.max(np.abs(read.x - integrated.x)) < 1e-9 and np.max(np.abs(read.d - integrated.d)) < 1e-9
+    np.testing.assert_allclose(read.x, one.centerline(s), rtol=0, atol=1e-14)
+    assert read.orthonormality_error < 1e-13 and read.force_drift < 1e-9 and read.moment_drift < 1e-9
+
+
 def test_two_meshes_agree(one):
     fine = solve_clamped(P2, z=one.z, guess=one, intervals=2 * (int(1.5 * (one.s.size - 1)) // 2))
     assert fine.tension == pytest.approx(one.tension, abs=1e-8)

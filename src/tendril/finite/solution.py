@@ -205,6 +205,13 @@ class ClampedSolution(RodSolution):
         """x(s), shape (3,) or s.shape + (3,)."""
         return self.state(s)[..., 0:3]
 
+    def frames_at(self, s: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+        """(unit quaternions (n, 4), centerline (n, 3), (F, kappa) (n, 6)) at the arclengths ``s``:
+        what :func:`tendril.geometry.rod_shape` reads instead of integrating the frame again."""
+        X = self.state(np.atleast_1d(np.asarray(s, dtype=float)))
+        q = X[:, 3:7] / np.linalg.norm(X[:, 3:7], axis=1, keepdims=True)
+        return q, X[:, 0:3], X[:, 7:13]
+
     def frame(self, s: ArrayLike) -> NDArray:
         """The directors as the columns of R(s) = (d1, d2, d3), shape (..., 3, 3)."""
         return cm.rotation_matrix(self.state(s)[..., 3:7])

@@ -226,7 +226,10 @@ def rod_shape(orbit: RodSolution, s: ArrayLike, *, max_step: float = DEFAULT_MAX
     s : increasing arclengths (a scalar or 1-D array; negative values allowed).
     max_step : largest integration step; the grid between requested points is refined to it.
         The method is sixth order: halving it divides the frame and position errors by ~64
-        (about 1e-11 per unit length at the default 0.05 for curvatures of order 1).
+        (about 1e-11 per unit length at the default 0.05 for curvatures of order 1).  A solution
+        with a method ``frames_at(s)`` -> (quaternions (n, 4), centerline (n, 3), states (n, 6))
+        (:class:`tendril.finite.ClampedSolution`, whose state holds its frame and centerline) is
+        read there instead of integrated (``n_steps`` 0).
     place : put the line of action of F on the e3 axis as described in the module docstring; with
         False the frame starts at d_i(0) = e_i, x(0) = 0.
     """
@@ -248,29 +251,36 @@ def rod_shape(orbit: RodSolution, s: ArrayLike, *, max_step: float = DEFAULT_MAX
     check_size(f"rod_shape of {s.size} arclengths spanning {steps * max_step:.4g} in steps <= {max_step:g}",
                steps + s.size, MAX_STEPS, "fewer arclengths or a larger max_step")
 
-    pos, ipos = _outward_grid(s[s > 0], max_step)
-    neg, ineg = _outward_grid(-s[s < 0][::-1], max_step)
-    neg = -neg
-    q_pos, x_pos, X_pos = _integrate(orbit, pos)
-    q_neg, x_neg, X_neg = _integrate(orbit, neg)
+    own = getattr(orbit, "frames_at", None)
+    if callable(own):  # a solution that carries its frame and centerline (a clamped rod): read, not integrated
+        q, x, X = own(s)
+        Rall, Xall, xall, n_steps = _quat_to_matrix(q), X, x, 0
+        F = Rall[0] @ X[0, :3]  # the spatial force, from the first point
+        m0 = Rall[0] @ moment(X[0], orbit.rod) + np.cross(x[0], F)
+    else:
+        pos, ipos = _outward_grid(s[s > 0], max_step)
+        neg, ineg = _outward_grid(-s[s < 0][::-1], max_step)
+        neg = -neg
+        q_pos, x_pos, X_pos = _integrate(orbit, pos)
+        q_neg, x_neg, X_neg = _integrate(orbit, neg)
 
-    # the requested points, in increasing s: negative side, s = 0 if asked for, positive side
-    take_neg = ineg[::-1]
-    has0 = bool(np.any(s == 0))
+        # the requested points, in increasing s: negative side, s = 0 if asked for, positive side
+        take_neg = ineg[::-1]
+        has0 = bool(np.any(s == 0))
 
-    def pick(a_neg: NDArray, a_pos: NDArray) -> NDArray:
-        return np.concatenate([a_neg[take_neg]] + ([a_pos[:1]] if has0 else []) + [a_pos[ipos]])
+        def pick(a_neg: NDArray, a_pos: NDArray) -> NDArray:
+            return np.concatenate([a_neg[take_neg]] + ([a_pos[:1]] if has0 else []) + [a_pos[ipos]])
 
-    q, x, X = pick(q_neg, q_pos), pick(x_neg, x_pos), pick(X_neg, X_pos)
+        q, x, X = pick(q_neg, q_pos), pick(x_neg, x_pos), pick(X_neg, X_pos)
 
-    # diagnostics on the whole integration grid
-    Rall = _quat_to_matrix(np.concatenate([q_neg, q_pos]))  # columns d_i
-    Xall = np.concatenate([X_neg, X_pos])
-    xall = np.concatenate([x_neg, x_pos])
-    X0 = X_pos[0]
-    F = X0[:3].copy()  # R(0) = I: the spatial force in integration coordinates
+        # diagnostics on the whole integration grid
+        Rall = _quat_to_matrix(np.concatenate([q_neg, q_pos]))  # columns d_i
+        Xall = np.concatenate([X_neg, X_pos])
+        xall = np.concatenate([x_neg, x_pos])
+        n_steps = pos.size + neg.size - 2
+        F = X_pos[0][:3].copy()  # R(0) = I: the spatial force in integration coordinates
+        m0 = moment(X_pos[0], orbit.rod)  # m = M + x x F at s = 0, where x = 0
     Fn = float(np.linalg.norm(F))
-    m0 = moment(X0, orbit.rod)  # m = M + x x F at s = 0, where x = 0
     Fs = np.einsum("nij,nj->ni", Rall, Xall[:, :3])
     ms = np.einsum("nij,nj->ni", Rall, moment(Xall, orbit.rod)) + np.cross(xall, F)
     ortho = float(np.max(np.abs(np.einsum("nji,njk->nik", Rall, Rall) - np.eye(3))))
@@ -289,7 +299,7 @@ def rod_shape(orbit: RodSolution, s: ArrayLike, *, max_step: float = DEFAULT_MAX
     return Shape(s=s.copy(), x=(x - p0) @ Q.T, d=d, states=X, torsion=_frenet_torsion(X, orbit.rod),
                  force=Q @ F, moment=Q @ (m0 - np.cross(p0, F)), rotation=Q, axis_point=p0,
                  orthonormality_error=ortho, force_drift=force_drift, moment_drift=moment_drift,
-                 max_step=max_step, n_steps=pos.size + neg.size - 2, placed=place, orbit=orbit)
+                 max_step=max_step, n_steps=n_steps, placed=place, orbit=orbit)
 
 
 def _outward_grid(targets: NDArray, h: float) -> tuple[NDArray, NDArray]:
