@@ -149,8 +149,21 @@ def newton_clamped(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Call
 
 
 def _hermite(problem: ClampedRod, s: NDArray, Y: NDArray) -> Callable[[NDArray], NDArray]:
-    """Cubic Hermite interpolant of mesh values (slopes from the ODE), as a Newton guess."""
-    return cubic_hermite(ClampedSystem(problem.rod), s, Y)
+    """Cubic Hermite interpolant of mesh values (slopes from the ODE), as a Newton guess: the
+    values themselves at the mesh ``s``, the interpolant (built on first use, 0.2 ms on 300
+    intervals) elsewhere.  A guess that is only asked at its own mesh (Newton from given stages)
+    or not at all (the fallback of a prediction that converged) never builds it."""
+    system, Y = ClampedSystem(problem.rod), np.asarray(Y)
+    built: list[Callable[[NDArray], NDArray]] = []
+
+    def guess(x: NDArray) -> NDArray:
+        if x is s or (np.shape(x) == s.shape and np.array_equal(x, s)):
+            return Y.copy()
+        if not built:
+            built.append(cubic_hermite(system, s, Y))
+        return built[0](x)
+
+    return guess
 
 
 def _guess_function(problem: ClampedRod, guess: Any) -> Callable[[NDArray], NDArray]:
