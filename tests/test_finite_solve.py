@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import _finite_bvp as ref
-from tendril import ConvergenceError, ParameterError, Rod
+from tendril import ConvergenceError, ParameterError, Rod, Status
 from tendril.finite import ClampedEquations, ClampedRod, ClampedSolution, solve_clamped
 from tendril.model import clamped as cm
 
@@ -193,6 +193,22 @@ def test_ribbons_and_intrinsic_twist(rod):
     assert sol.z == pytest.approx(0.8 * P.L, abs=1e-12)
     assert sol.link == pytest.approx(0.0, abs=1e-9)
     assert sol.perversions >= 1
+
+
+def test_a_target_beyond_the_fold_of_a_twisted_rods_branch_is_refused_with_the_fold():
+    """With intrinsic twist the one-perversion branch from the straight rod folds back (into a
+    tightening loop) before z = L/2: from scratch that z is an OUT_OF_RANGE error that says where the
+    fold is, and just above the fold the branch has its state (before: "raise max_steps")."""
+    import re
+
+    P = ClampedRod(Rod(Lambda=1.0, Gamma=0.75, tau0=0.2), turns=5)
+    with pytest.raises(ConvergenceError) as e:
+        solve_clamped(P, z=0.5 * P.L)
+    assert e.value.status is Status.OUT_OF_RANGE and "fold" in str(e.value)
+    z_fold = float(re.search(r"fold at z = ([0-9.]+)", str(e.value)).group(1))
+    assert 0.5 * P.L < z_fold < P.L
+    sol = solve_clamped(P, z=z_fold + 0.02 * P.L)
+    assert sol.perversions == 1 and sol.z == pytest.approx(z_fold + 0.02 * P.L, abs=1e-12)
 
 
 def test_clamped_rod_validation():

@@ -260,7 +260,7 @@ def _from_straight(problem: ClampedRod, control: str, value: float, rot: float, 
                 f"the branch of {perversions} perversion(s) from the straight rod does not reach tension = "
                 f"{value:.10g}: it bifurcates at the critical tension {T_c:.10g} towards lower tension; give a "
                 "tension below it, z, or a guess", Status.OUT_OF_RANGE)
-    branch, eq = branch_from_straight(problem, perversions, branch_control, target=target)
+    branch, eq = branch_from_straight(problem, perversions, branch_control, target=target, throw=False)
     _check_reached(branch, branch_control, target)
     assert branch.states is not None
     u = branch.states[-1]
@@ -280,12 +280,27 @@ def _from_straight(problem: ClampedRod, control: str, value: float, rot: float, 
 
 
 def _check_reached(branch: Branch, name: str, target: float | None) -> None:
+    """Raise unless the branch ended at ``target``: at a fold of the branch that turned it back
+    before the target (a twisted rod's branch folds back into a tightening loop) the message says
+    where, for there is no state on the branch beyond it; else with the reason the run stopped."""
     if target is None:
         return
     got = float(branch.table[name][-1])
-    if not math.isclose(got, target, rel_tol=1e-9, abs_tol=1e-9):
-        raise ConvergenceError(f"the continuation stopped at {name} = {got:.10g} before reaching {target:.10g} "
-                               f"({branch.stop.message})", branch.stop)
+    if math.isclose(got, target, rel_tol=1e-9, abs_tol=1e-9):
+        return
+    start = float(branch.table[name][0])
+    folds = [sp for sp in branch.special_points if sp.kind == "fold"
+             and min(start, target) < sp.parameter < max(start, target)]
+    if folds:
+        fold = min(folds, key=lambda sp: abs(sp.parameter - target))
+        T = float(branch.table["tension"][fold.index]) if name != "tension" else fold.parameter
+        raise ConvergenceError(
+            f"the branch from the straight rod turns back at a fold at {name} = {fold.parameter:.10g} (T = "
+            f"{T:.6g}) before reaching {target:.10g}: it has no state there; give a value between the fold and "
+            f"{start:.6g}, or a guess on another branch (force_extension draws the diagram)", Status.OUT_OF_RANGE)
+    why = next((r for r in reversed(branch.reasons) if r), branch.stop.message)
+    raise ConvergenceError(f"the continuation stopped at {name} = {got:.10g} before reaching {target:.10g} "
+                           f"({why})", branch.stop)
 
 
 def equidistributed_mesh(s: NDArray, local_error: NDArray, intervals: int) -> NDArray:
