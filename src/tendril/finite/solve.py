@@ -261,7 +261,7 @@ def _from_straight(problem: ClampedRod, control: str, value: float, rot: float, 
                 f"{value:.10g}: it bifurcates at the critical tension {T_c:.10g} towards lower tension; give a "
                 "tension below it, z, or a guess", Status.OUT_OF_RANGE)
     branch, eq = branch_from_straight(problem, perversions, branch_control, target=target, throw=False)
-    _check_reached(branch, branch_control, target)
+    _check_reached(branch, branch_control, target, problem.L)
     assert branch.states is not None
     u = branch.states[-1]
     if control == "rotation" and value != 0.0:
@@ -279,7 +279,7 @@ def _from_straight(problem: ClampedRod, control: str, value: float, rot: float, 
     return _hermite(problem, eq.s, Y)
 
 
-def _check_reached(branch: Branch, name: str, target: float | None) -> None:
+def _check_reached(branch: Branch, name: str, target: float | None, length: float | None = None) -> None:
     """Raise unless the branch ended at ``target``: at a fold of the branch that turned it back
     before the target (a twisted rod's branch folds back into a tightening loop) the message says
     where, for there is no state on the branch beyond it; else with the reason the run stopped."""
@@ -294,8 +294,9 @@ def _check_reached(branch: Branch, name: str, target: float | None) -> None:
     if folds:
         fold = min(folds, key=lambda sp: abs(sp.parameter - target))
         T = float(branch.table["tension"][fold.index]) if name != "tension" else fold.parameter
+        where = f"z/L = {fold.parameter / length:.6g}, " if name == "z" and length else ""
         raise ConvergenceError(
-            f"the branch from the straight rod turns back at a fold at {name} = {fold.parameter:.10g} (T = "
+            f"the branch from the straight rod turns back at a fold at {name} = {fold.parameter:.10g} ({where}T = "
             f"{T:.6g}) before reaching {target:.10g}: it has no state there; give a value between the fold and "
             f"{start:.6g}, or a guess on another branch (force_extension draws the diagram)", Status.OUT_OF_RANGE)
     why = next((r for r in reversed(branch.reasons) if r), branch.stop.message)
