@@ -33,14 +33,13 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Literal, overload
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._frozen import immutable
 from .._validate import ConvergenceError, ParameterError, check_choice, check_real
-from ..continuation import Failure, follow
 from ..helices.equilibria import (
     Helix,
     SpectrumRange,
@@ -69,6 +68,9 @@ from ..numerics.shooting import (
 )
 from .base import RodOrbit
 from .vocabulary import FAMILY_COLUMNS, json_safe, labelled
+
+if TYPE_CHECKING:  # the continuation layer loads where a solve continues (0.025 s of a first solve)
+    from ..continuation import Failure
 
 __all__ = ["Perversion", "PerversionDiagnostics", "solve_perversion", "continue_perversion", "METHODS",
            "WIDTH_FRACTION", "TOL_RANGE", "check_tol"]
@@ -523,6 +525,8 @@ def solve_perversion(rod: Rod, tension: float | None = None, *, mu: float | None
     except ConvergenceError as e:
         if throw:
             raise
+        from ..continuation import Failure
+
         return Failure(helix.tension, e.status, str(e))
 
 
@@ -898,6 +902,8 @@ def _from_anchor(rod: Rod, helix: Helix, method: str, tol: float, t0: float) -> 
         member = _continue(rod, hk, previous[-4:], x, m, tol, t0)
         its += member.diagnostics.iterations
         return member
+
+    from ..continuation import follow
 
     members = follow(xs, solve, start=0 if x_a < x_t else n, chain=4, max_halvings=12)
     pv = members[-1]
