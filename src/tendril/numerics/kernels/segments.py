@@ -16,7 +16,9 @@ The step derivatives are block triangular in (x, q, w), w = (F, kappa): the stag
 nor, in w, q, and x' = d3 does not depend on x (G_xx = I).  Products keep the structure: row r has
 non-zero entries in columns lo(r) .. n - 1 only, and column c in rows 0 .. hi(c) - 1 only
 (lo = 0, 3, 7 and hi = 3, 7, 13 on the x, q and w blocks), which the products skip: 0.75 thousand
-multiply-adds per interval instead of 2.2.
+multiply-adds per interval instead of 2.2.  The same structured product is written out in
+:func:`.collocation.gauss_segment_products` (the shooting map's): a helper shared by both, called
+once per interval, measured 1.3x (here) and 1.7x (there) slower, so each loop stays inline.
 """
 
 from __future__ import annotations
