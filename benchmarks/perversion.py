@@ -20,7 +20,8 @@ the same run:
   previous member's theta); it cannot reach the long orbits towards T = 0 or the collocation range;
 * start-up: a copy of the installed package without its ``__pycache__`` and an empty
   ``NUMBA_CACHE_DIR``, one fresh process compiling (first shooting, then collocation solve), then
-  three loading from that cache;
+  three loading from the installed package's cache: with the ahead-of-time module if
+  ``tendril compile`` built one, and three with ``TENDRIL_AOT=0`` (numba's cache alone);
 * memory: what a ``dense=False`` family keeps per member after it is built (tracemalloc), and the
   peak of a family with 200 dense members.
 
@@ -275,13 +276,25 @@ def start_up(skip_cold: bool) -> dict[str, list[float]]:
                                check=True)
             out["cold"] = [float(x) for x in r.stdout.split()]
             out["cold_stderr"] = r.stderr.strip()  # type: ignore[assignment]
-        warm = []
-        for _ in range(3):
-            r = subprocess.run([sys.executable, "-c", FIRST, "one"], env=env, capture_output=True, text=True,
-                               check=True)
-            warm.append([float(x) for x in r.stdout.split()])
-        out["warm"] = [statistics.median(col) for col in zip(*warm, strict=True)]
+        for key, extra in (("warm", {}), ("warm_jit", {"TENDRIL_AOT": "0"})):
+            warm = []
+            for _ in range(3):
+                r = subprocess.run([sys.executable, "-c", FIRST, "one"], env=env | extra, capture_output=True,
+                                   text=True, check=True)
+                warm.append([float(x) for x in r.stdout.split()])
+            out[key] = [statistics.median(col) for col in zip(*warm, strict=True)]
     return out
+
+
+def ahead_of_time_module() -> str | None:
+    """The ahead-of-time kernel module a fresh process loads (``tendril compile``), or None (older
+    trees have none)."""
+    try:
+        from tendril.numerics.kernels import _aot
+    except ImportError:
+        return None
+    found = _aot._find(_aot.module_name())
+    return None if found is None else str(found)
 
 
 def family_memory(n: int) -> float:
@@ -376,9 +389,11 @@ def main() -> None:
     top = sorted(fam_kernels.items(), key=lambda kv: -kv[1])[:4]
     print(f"  of which compiled kernels {fam_compiled:.3f} s: "
           + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in top) + f"; {methods['collocation']} collocation members")
-    w = su["warm"]
+    w, wj, aot = su["warm"], su["warm_jit"], ahead_of_time_module()
     row("first solve, fresh process, disk cache (+import)", f"{w[1]:.2f}s", None, w[1], None)
-    print(f"  import tendril {w[0]:.2f} s; import + first solve {w[0] + w[1]:.2f} s")
+    print(f"  import tendril {w[0]:.2f} s; import + first solve {w[0] + w[1]:.2f} s; ahead-of-time module: "
+          + (aot or "none (tendril compile builds it)"))
+    row("  the same from numba's cache alone (TENDRIL_AOT=0)", f"{wj[1]:.2f}s", None, wj[1], None)
     if "cold" in su:
         c = su["cold"]
         row("first solve, empty numba cache (shoot, +colloc)", f"{c[1]:.1f}s", None, c[1], None)

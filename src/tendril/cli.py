@@ -30,7 +30,7 @@ DESCRIPTION = ("Static Kirchhoff rods with intrinsic curvature: helices, pervers
                "'tendril COMMAND --help' for each command.")
 
 # Subcommand modules under tendril._cli, each exposing register(subparsers).
-COMMANDS = ["helix", "spring", "contact", "figures", "export", "normal_form", "perversion", "family", "connections", "sweep", "explore", "clamped", "force_extension"]
+COMMANDS = ["helix", "spring", "contact", "figures", "export", "normal_form", "perversion", "family", "connections", "sweep", "explore", "clamped", "force_extension", "compile"]
 
 
 class _Parser(argparse.ArgumentParser):

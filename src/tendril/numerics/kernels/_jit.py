@@ -8,6 +8,10 @@ compiles at decoration time otherwise, and ``import tendril`` must stay light.
 Kernels call each other across the method modules; once compiled, every module's global that names
 a registered kernel is replaced by its compiled version, so that numba resolves the compiled one.
 
+When ``tendril compile`` has built the ahead-of-time module for this code (:mod:`._aot`), the first
+kernel call installs its kernels instead, without importing numba; the first call of a kernel it
+lacks, or with argument types it was not built for, makes every kernel numba's as above.
+
 The cache (:class:`numba.core.caching.FunctionCache` with three more places to look and two guards):
 
 * ``NUMBA_CACHE_DIR`` if set, else the ``__pycache__`` beside the kernels if it is writable (a
@@ -49,7 +53,7 @@ from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
-__all__ = ["jit", "compile_all", "note", "user_cache_root", "COMPILE_ESTIMATE_S", "ANNOUNCED"]
+__all__ = ["jit", "compile_all", "numba_dispatchers", "note", "user_cache_root", "COMPILE_ESTIMATE_S", "ANNOUNCED"]
 
 #: What compiling the kernels of one solve into an empty cache takes (seconds, shooting then
 #: collocation, on a 2-core machine: benchmarks/perversion.py); said in the compile message.
@@ -68,6 +72,8 @@ ANNOUNCED = {"shoot", "shoot_labels", "dop853", "hermite_coefficients", "lineari
 #: the registered kernels, as (module name, function name, Python function)
 _KERNELS: list[tuple[str, str, Callable[..., Any]]] = []
 _COMPILED: dict[str, Any] = {}
+#: not empty once :func:`compile_all` has run (every kernel is then numba's, or Python without numba)
+_NUMBA_STAGE: list[bool] = []
 _LOCK = threading.RLock()
 _NOTED: set[str] = set()
 
@@ -90,25 +96,59 @@ def jit(f: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(f)
     def first_call(*args: Any) -> Any:
-        compile_all()
-        return _COMPILED[f.__name__](*args)
+        return (_COMPILED.get(f.__name__) or _first(f.__name__))(*args)
 
     first_call.py_func = f  # type: ignore[attr-defined]
     first_call.is_kernel = True  # type: ignore[attr-defined]
     return first_call
 
 
+def _first(name: str) -> Any:
+    """The kernel ``name`` at its first call: from the ahead-of-time module (:mod:`._aot`) when one
+    is built for this code and has it, else from numba (:func:`compile_all`)."""
+    with _LOCK:
+        if not _COMPILED and _package().HAVE_NUMBA:
+            from . import _aot
+
+            _install(_aot.load(_numba_kernel))
+        if name not in _COMPILED:
+            compile_all()
+        return _COMPILED[name]
+
+
+def _numba_kernel(name: str) -> Any:
+    """The numba dispatcher of kernel ``name`` (for a call the ahead-of-time module was not built for)."""
+    compile_all()
+    return _COMPILED[name]
+
+
+def _package() -> ModuleType:
+    return sys.modules[__name__.rpartition(".")[0]]
+
+
+def _install(compiled: dict[str, Any]) -> None:
+    """Make ``compiled`` the kernels of those names, in their modules and in the package."""
+    for k in compiled.values():
+        k.is_kernel = True  # replaced again by compile_all
+    package = _package()
+    for mod in {m for m, _, _ in _KERNELS} | {package.__name__}:
+        ns = vars(sys.modules[mod])
+        for key, value in list(ns.items()):
+            if getattr(value, "is_kernel", False) and key in compiled:
+                ns[key] = compiled[key]
+    _COMPILED.update(compiled)
+
+
 def compile_all() -> None:
     """Replace every registered kernel, in its module and in every module that imported it, by
     ``numba.njit(nogil=True)`` of itself with the cache described in the module docstring (or by
-    itself without numba)."""
-    if _COMPILED:
+    itself without numba), the ahead-of-time ones too."""
+    if _NUMBA_STAGE:
         return
     with _LOCK:
-        if _COMPILED:
+        if _NUMBA_STAGE:
             return
-        package = sys.modules[__name__.rpartition(".")[0]]
-        numba = _import_numba(package)
+        numba = _import_numba(_package())
         compiled: dict[str, Any] = {}
         if numba is None:
             compiled = {name: f for _, name, f in _KERNELS}
@@ -116,13 +156,15 @@ def compile_all() -> None:
             make_cache = _cache_factory(numba)
             for _, name, f in _KERNELS:
                 compiled[name] = _compile(numba, f, make_cache)
-        modules = {m for m, _, _ in _KERNELS} | {package.__name__}
-        for mod in modules:
-            ns = vars(sys.modules[mod])
-            for key, value in list(ns.items()):
-                if getattr(value, "is_kernel", False) and key in compiled:
-                    ns[key] = compiled[key]
-        _COMPILED.update(compiled)
+        _install(compiled)
+        _NUMBA_STAGE.append(True)
+
+
+def numba_dispatchers() -> dict[str, Any]:
+    """The numba dispatchers of all kernels by name (compiling them first: :func:`compile_all`);
+    empty without numba."""
+    compile_all()
+    return {name: k for name, k in _COMPILED.items() if hasattr(k, "nopython_signatures")}
 
 
 def _import_numba(package: ModuleType) -> ModuleType | None:
@@ -217,7 +259,8 @@ class _CompileNote:
             return
         shoot, colloc = COMPILE_ESTIMATE_S
         note("compile", f"compiling the solver kernels once, ~{shoot} s (~{colloc} s more for collocation); later "
-                        f"runs load them from the cache in {self.where}")
+                        f"runs load them from the cache in {self.where} ('tendril compile' also builds them ahead of time, "
+                        "for a faster start)")
 
 
 _COMPILING = _CompileNote()

@@ -1,0 +1,171 @@
+"""The ahead-of-time compiled kernels (issue 10, start-up; tendril.numerics.kernels._aot): the guard
+that keeps a call of other argument types away from the exported code, the name that changes with
+the code, and a fresh process that solves from a built module without importing numba, with the
+same numbers as numba's compilation of the same kernels."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tendril as t
+from tendril.numerics.kernels import _aot
+
+SRC = Path(t.__file__).resolve().parent.parent
+
+#: the signature of ``shoot``'s first seven arguments, as the builder writes it
+SPEC = [["array", "float64", 2, "C", True], ["float64"], ["int64"], ["array", "float64", 1, "C", False],
+        ["array", "float64", 2, "A", True], ["bool"], ["array", "float64", 1, "F", True]]
+
+
+def _args():
+    return [np.zeros((3, 3)), 1.0, 2, np.zeros(4), np.zeros((4, 6))[:, ::2], True, np.zeros(5)]
+
+
+def _guard():
+    return _aot.guarded("k", lambda *a: "exported", SPEC, lambda name: (lambda *a: f"numba {name}"))
+
+
+def test_the_guard_passes_exactly_the_signature_to_the_exported_kernel():
+    g = _guard()
+    assert g(*_args()) == "exported"
+    ok = _args()
+    ok[1], ok[2], ok[5] = np.float64(1.0), np.int64(2), np.bool_(False)
+    ok[0].setflags(write=False)  # read-only where the kernel only reads
+    assert g(*ok) == "exported"
+
+
+@pytest.mark.parametrize("i, bad", [
+    (0, np.zeros((3, 3), np.float32)),   # another dtype (the exported code would read garbage)
+    (0, [[0.0] * 3] * 3),                # not an array (it would crash the process)
+    (0, np.zeros(3)),                    # another rank
+    (0, np.zeros((3, 3), order="F")),    # not C-contiguous where the kernel assumes it
+    (0, np.zeros((3, 3)).view(np.matrix)),  # a subclass
+    (1, 1),                              # an int where a float64 was compiled for
+    (2, 2.0),
+    (2, True),                           # bool is not int64
+    (3, np.zeros(8)[::2]),               # strided where C-contiguous was compiled for
+    (5, 1),
+    (6, np.zeros(5).astype(">f8")),      # byte-swapped
+])
+def test_the_guard_hands_any_other_call_to_numba(i, bad):
+    a = _args()
+    a[i] = bad
+    assert _guard()(*a) == "numba k"
+
+
+def test_the_guard_hands_read_only_arrays_and_wrong_counts_to_numba():
+    a = _args()
+    a[3].setflags(write=False)  # the kernel writes into this one
+    assert _guard()(*a) == "numba k"
+    assert _guard()(*_args()[:-1]) == "numba k"
+    unaligned = np.frombuffer(bytes(8 * 5 + 1), dtype=np.uint8)[1:].view(np.float64)
+    a = _args()
+    a[6] = unaligned
+    assert not unaligned.flags.aligned and _guard()(*a) == "numba k"
+
+
+def test_the_module_name_follows_the_kernel_sources(tmp_path, monkeypatch):
+    sources = [tmp_path / "a.py", tmp_path / "b.py"]
+    for p in sources:
+        p.write_text("x = 1\n")
+    monkeypatch.setattr(_aot, "_sources", lambda: sources)
+    first = _aot.module_name()
+    assert first == _aot.module_name() and first.startswith(_aot.PREFIX)
+    sources[1].write_text("x = 2\n")
+    assert _aot.module_name() != first
+
+
+CHILD = """
+import json, sys
+import tendril as t
+p = t.solve_perversion(t.Rod(), mu=-0.1, method="shooting")
+out = {"T": p.tension, "kappa": p.max_curvature, "Y": p._Y.tolist()}
+out["numba"] = "numba" in sys.modules
+if sys.argv[1] == "float32":  # a call the module was not built for: numba compiles it, no crash
+    import numpy as np
+    from tendril.numerics import kernels as k
+    J = np.zeros((6, 6), np.float32)
+    k.jac_dev(np.zeros(6, np.float32), np.zeros(6, np.float32), np.array([1.0, 1, 0.75, 0], np.float32), J)
+    out["J41"] = float(J[4, 0])
+    out["numba_after"] = "numba" in sys.modules
+print(json.dumps(out))
+"""
+
+
+def _child(cache: Path, mode: str = "") -> tuple[dict, str]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "TENDRIL_AOT"))}
+    env |= {"NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(SRC)}
+    r = subprocess.run([sys.executable, "-c", CHILD, mode], capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout.strip().splitlines()[-1]), r.stderr
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory) -> Path:
+    cache = tmp_path_factory.mktemp("cache")
+    try:
+        _aot.build(lambda: t.solve_perversion(t.Rod(), mu=-0.1, method="shooting").max_curvature,
+                   where=cache / "tendril_aot")
+    except RuntimeError as e:  # no C compiler on this machine
+        pytest.skip(f"no ahead-of-time build here: {e}")
+    return cache
+
+
+def test_a_fresh_process_solves_from_the_built_module_without_numba(built):
+    out, err = _child(built)
+    assert not out["numba"] and err == ""
+    ref = t.solve_perversion(t.Rod(), mu=-0.1, method="shooting")  # numba's compilation, this process
+    assert out["T"] == ref.tension and out["kappa"] == ref.max_curvature
+    assert np.array_equal(np.array(out["Y"]), ref._Y)
+    assert math.isclose(out["T"], t.asymptotic_helix(t.Rod(), mu=-0.1).tension, rel_tol=1e-15)
+
+
+def test_a_call_the_module_was_not_built_for_goes_to_numba(built):
+    out, _ = _child(built, "float32")
+    assert not out["numba"] and out["numba_after"]
+    assert out["J41"] == -1.0  # d kappa2'/d F1 = -1/Lambda at X = 0, eq. (27)
+
+
+def test_a_damaged_module_is_reported_once_and_numba_serves(tmp_path, monkeypatch, capsys):
+    from tendril.numerics.kernels import _jit
+
+    where = tmp_path / "tendril_aot"
+    where.mkdir()
+    name = _aot.module_name()
+    (where / (name + _aot._suffix())).write_bytes(b"not a shared object")
+    (where / (name + ".json")).write_text(json.dumps({"kernels": {"shoot": SPEC}}))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(_jit, "_NOTED", set())
+    assert _aot.load(lambda name: None) == {} and _aot.load(lambda name: None) == {}
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "could not be loaded" in err and "tendril compile" in err
+
+
+def test_the_environment_switch_turns_the_module_off(built, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(built))
+    assert _aot.load(lambda name: None)  # found
+    monkeypatch.setenv("TENDRIL_AOT", "0")
+    assert _aot.load(lambda name: None) == {}
+
+
+def test_tendril_compile_says_what_failed_and_that_the_cache_is_filled(monkeypatch, capsys):
+    import argparse
+
+    from tendril._cli import compile as command
+    from tendril.numerics import compiled
+
+    def no_compiler(workload, where=None):
+        raise RuntimeError("the ahead-of-time compilation failed (CompileError: gcc not found)")
+
+    monkeypatch.setattr(compiled, "build_ahead_of_time", no_compiler)
+    assert command.run(argparse.Namespace(no_aot=False)) == 1
+    err = capsys.readouterr().err
+    assert "not built" in err and "gcc not found" in err and "--no-aot" in err
