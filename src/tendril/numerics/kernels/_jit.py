@@ -128,8 +128,11 @@ def _package() -> ModuleType:
 
 def _install(compiled: dict[str, Any]) -> None:
     """Make ``compiled`` the kernels of those names, in their modules and in the package."""
-    for k in compiled.values():
+    python = {name: f for _, name, f in _KERNELS}
+    for name, k in compiled.items():
         k.is_kernel = True  # replaced again by compile_all
+        if not hasattr(k, "py_func"):  # an ahead-of-time kernel: its Python source, as numba's have
+            k.py_func = python[name]
     package = _package()
     for mod in {m for m, _, _ in _KERNELS} | {package.__name__}:
         ns = vars(sys.modules[mod])
