@@ -169,3 +169,21 @@ def test_tendril_compile_says_what_failed_and_that_the_cache_is_filled(monkeypat
     assert command.run(argparse.Namespace(no_aot=False)) == 1
     err = capsys.readouterr().err
     assert "not built" in err and "gcc not found" in err and "--no-aot" in err
+
+
+def test_the_module_lives_where_the_numba_cache_does(tmp_path, monkeypatch):
+    # NUMBA_CACHE_DIR first; else beside the kernels when that is writable (a checkout, an editable
+    # install); else the user's cache folder (a read-only site-packages); the read-only folder beside
+    # the kernels is still looked in (a system installation's pre-built module)
+    if os.name != "posix" or sys.platform == "darwin":
+        pytest.skip("the XDG rule is for Linux and the other Unixes")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "given"))
+    assert _aot.cache_dir() == tmp_path / "given" / "tendril_aot"
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    monkeypatch.setattr(_aot, "_in_tree", lambda: tmp_path / "site" / "__pycache__")
+    (tmp_path / "site").mkdir()
+    assert _aot.cache_dir() == tmp_path / "site" / "__pycache__"
+    writable = _aot._writable
+    monkeypatch.setattr(_aot, "_writable", lambda d: "site" not in d.parts and writable(d))  # read-only
+    assert _aot.cache_dir() == tmp_path / "xdg" / "tendril" / "numba"

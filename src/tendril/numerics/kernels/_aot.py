@@ -118,7 +118,7 @@ def cache_dir() -> Path | None:
     given = os.environ.get("NUMBA_CACHE_DIR", "")
     if given:
         return Path(given) / "tendril_aot"
-    for d in (_in_tree(), Path(user_cache_root())):
+    for d in (_in_tree(), Path(user_cache_root())):  # (on macOS and Windows that one loads numba's appdirs)
         if _writable(d):
             return d
     temp = _private_temp_root()
@@ -211,6 +211,41 @@ def _arg_spec(t: Any) -> list[Any] | None:
     return [str(t)] if str(t) in _SCALARS else None
 
 
+def _called_from_python(workload: Callable[[], None]) -> dict[str, tuple[Any, Any]]:
+    """The kernels that ``workload`` calls from Python, each with its numba dispatcher and the compiled
+    signature of its first such call.  The workload runs twice: once to compile (or load) everything
+    it needs, then with a recorder in place of every kernel in the Python namespaces (the compiled
+    kernels call each other directly, so only calls from Python are recorded; a kernel called only
+    from other kernels needs no export)."""
+    import numba
+
+    from . import _jit
+
+    dispatchers = _jit.numba_dispatchers()
+    workload()
+    first: dict[str, tuple[Any, ...]] = {}
+
+    def recorder(name: str, d: Any) -> Callable[..., Any]:
+        def call(*a: Any) -> Any:
+            if name not in first:
+                first[name] = tuple(numba.typeof(x) for x in a)
+            return d(*a)
+
+        return call
+
+    try:
+        _jit._install({name: recorder(name, d) for name, d in dispatchers.items()})
+        workload()
+    finally:
+        _jit._install(dispatchers)
+    found = {}
+    for name, types in first.items():
+        d = dispatchers[name]
+        if types in d.overloads:
+            found[name] = (d, d.overloads[types].signature)
+    return found
+
+
 class AOTBuild:
     """What :func:`build` made: ``path`` of the module, the ``kernels`` in it, ``seconds`` taken."""
 
@@ -226,7 +261,6 @@ def build(workload: Callable[[], None], where: Path | None = None) -> AOTBuild:
     (in ``where``, default :func:`cache_dir`); raises RuntimeError when numba, its ahead-of-time
     compiler or a C compiler is missing, or no folder can be written."""
     t0 = time.perf_counter()
-    from . import _jit
 
     try:
         with warnings.catch_warnings():  # "pending deprecation": the module docstring says why we use it
@@ -238,8 +272,7 @@ def build(workload: Callable[[], None], where: Path | None = None) -> AOTBuild:
     target = where or cache_dir()
     if target is None:
         raise RuntimeError("no writable folder for the compiled kernels: set NUMBA_CACHE_DIR to one")
-    dispatchers = _jit.numba_dispatchers()
-    workload()
+    signatures = _called_from_python(workload)
     name = module_name()
     target.mkdir(parents=True, exist_ok=True)
     specs: dict[str, list[list[Any]]] = {}
@@ -248,12 +281,11 @@ def build(workload: Callable[[], None], where: Path | None = None) -> AOTBuild:
         cc.output_dir = tmp
         cc.verbose = False
         cc.target_cpu = "host" if host_cpu() else ""
-        for kname, d in dispatchers.items():
-            sigs = d.nopython_signatures
-            args = [_arg_spec(a) for a in sigs[0].args] if sigs else [None]
+        for kname, (d, sig) in signatures.items():
+            args = [_arg_spec(a) for a in sig.args]
             if any(a is None for a in args):
                 continue
-            cc.export(kname, sigs[0])(d.py_func)
+            cc.export(kname, sig)(d.py_func)
             specs[kname] = args  # type: ignore[assignment]
         if not specs:
             raise RuntimeError("the workload called no kernel: nothing to compile")
