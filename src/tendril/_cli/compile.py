@@ -14,7 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("compile", help="compile the solver kernels into the cache once (faster start-up)",
                        description="Compile the solver kernels into the disk cache (numba), then build the "
                                    "ahead-of-time module of the kernels the common solves reach, so that a "
-                                   "fresh process solves without loading numba (a first solve in ~0.2 s "
+                                   "fresh process solves without loading numba (a first solve in ~0.1 s "
                                    "instead of ~0.5 s). Takes about half a minute, once per installation "
                                    "and version; needs a C compiler for the ahead-of-time module.")
     p.add_argument("--no-aot", action="store_true", help="only fill numba's disk cache (no C compiler needed)")

@@ -1,5 +1,5 @@
 """The invariant subspaces of a helix X+ and the chart of its unstable manifold (section 7,
-docs/errata.md #9): Schur bases well conditioned through T*, the level set of the first integrals
+docs/errata.md #9): E^u from a null space or an ordered Schur form, well conditioned through T*, the level set of the first integrals
 (23)-(25), labels of the orbits on W^u(X+) independent of the start distance, and why shooting
 cannot resolve the connection towards K^2/Gamma (:func:`amplification`)."""
 
@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from .._frozen import immutable
@@ -59,8 +58,18 @@ class Subspaces:
         return np.linalg.qr(np.column_stack([self.Qu, self.Qc]), mode="complete")[0][:, 4:]
 
 
+#: smallest ratio of the fourth singular value of (J - lambda1)(J - lambda2) to its largest for which
+#: its null space is taken as E^u (:func:`_unstable_null_space`): the two bases then agree to 7e-14
+#: (their difference times that ratio stayed below 1.5e-13 over 266 random rods and tensions); the
+#: default rod is accepted from T ~ 0.02 to T* (0.18 at mu = -0.1), the ends of the range take the
+#: Schur form
+NULL_SPACE_MIN_GAP = 1e-2
+
+
 def fixed_point_subspaces(rod: Rod, helix: Helix) -> Subspaces:
-    """Subspaces of the Jacobian at X+ = ``helix.state`` from ordered real Schur forms.
+    """Subspaces of the Jacobian at X+ = ``helix.state``: E^u as the null space of
+    (J - lambda1)(J - lambda2) for the unstable pair of the closed-form spectrum, else from an
+    ordered real Schur form, else from the eigenvectors.
 
     The orientation of ``Qu`` is fixed by the coordinate axes (first vector along the projection
     of the kappa3 axis, second with positive F2 component) so that it varies smoothly with T.
@@ -68,12 +77,45 @@ def fixed_point_subspaces(rod: Rod, helix: Helix) -> Subspaces:
     require_unstable_manifold(rod, helix, "the unstable subspace of X+")
     Xs = helix.state
     J = kn.fixed_point_jacobian(Xs, kernel_params(rod))
+    Q = _unstable_null_space(J, helix)
+    if Q is None:
+        Q = _unstable_basis_by_schur(J, helix)
+    Qu, Au, Qc = kn.fixed_point_bases(Q, J, helix.curvature, helix.torsion, rod.K, rod.Gamma)
+    return Subspaces(Xs=Xs, J=J, Qu=Qu, Au=Au, Qc=Qc)
+
+
+def _unstable_null_space(J: NDArray, helix: Helix) -> NDArray | None:
+    """An orthonormal basis of E^u as the null space of M = J^2 - s J + p I, s = lambda1 + lambda2,
+    p = lambda1 lambda2 for the unstable pair (sigma +- i nu, or rho2 and rho1: the first two of
+    ``helix.eigenvalues``, in closed form), by NumPy's SVD; None unless the two null
+    singular values are null (below 1e-8 times the next) and the next is at least
+    :data:`NULL_SPACE_MIN_GAP` times the largest (the basis's error is ~1e-13 times their ratio).
+
+    M is real for a complex and for a real pair alike and annihilates E^u also where the pair
+    coalesces at the spectrum's transitions (a Jordan block), where eigenvectors fail; on E^s it is
+    2 s lambda, on E^c p - s N (N nilpotent): as the unstable pair nears E^s (T -> 0) or E^c
+    (T -> K^2/Gamma) the ratio of singular values falls like the square of the gap, faster than the
+    Schur form's condition, which then takes over.  Preferred to an ordered Schur form (LAPACK's
+    dgees) for the SciPy import it saves a first solve: 0.13 s of 0.2 s."""
+    l1, l2 = helix.eigenvalues[0], helix.eigenvalues[1]
+    s, p = float((l1 + l2).real), float((l1 * l2).real)
+    M = J @ J - s * J
+    M[np.diag_indices(6)] += p
+    _, sv, Vt = np.linalg.svd(M)
+    if not (sv[3] >= NULL_SPACE_MIN_GAP * sv[0] and sv[4] <= 1e-8 * sv[3]):
+        return None
+    return np.ascontiguousarray(Vt[4:].T)
+
+
+def _unstable_basis_by_schur(J: NDArray, helix: Helix) -> NDArray:
+    """An orthonormal basis of E^u from the ordered real Schur form of J (LAPACK's dgees, the
+    eigenvalues with real part above sigma/2 first), else from its eigenvectors."""
+    import scipy.linalg as sla  # only here: not imported by a solve that does not come here
+
     thr = 0.5 * helix.rates[0]
     # LAPACK's dgees directly (scipy.linalg.schur with sort= without its checks and workspace query)
     _, nu, _, _, Z, _, info = sla.lapack.dgees(lambda re, im: re > thr, J, sort_t=1, lwork=64)
-    Q = np.ascontiguousarray(Z[:, :2]) if info == 0 and nu == 2 else _unstable_basis_by_eig(J, thr, helix, info)
-    Qu, Au, Qc = kn.fixed_point_bases(Q, J, helix.curvature, helix.torsion, rod.K, rod.Gamma)
-    return Subspaces(Xs=Xs, J=J, Qu=Qu, Au=Au, Qc=Qc)
+    return np.ascontiguousarray(Z[:, :2]) if info == 0 and nu == 2 else _unstable_basis_by_eig(J, thr, helix, info)
 
 
 def _unstable_basis_by_eig(J: NDArray, thr: float, helix: Helix, info: int) -> NDArray:
