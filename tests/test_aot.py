@@ -30,7 +30,7 @@ def _args():
 
 
 def _guard():
-    return _aot.guarded("k", lambda *a: "exported", SPEC, lambda name: (lambda *a: f"numba {name}"))
+    return _aot.guarded("k", [(lambda *a: "exported", SPEC)], lambda name: (lambda *a: f"numba {name}"))
 
 
 def test_the_guard_passes_exactly_the_signature_to_the_exported_kernel():
@@ -70,6 +70,19 @@ def test_the_guard_hands_read_only_arrays_and_wrong_counts_to_numba():
     a = _args()
     a[6] = unaligned
     assert not unaligned.flags.aligned and _guard()(*a) == "numba k"
+
+
+def test_a_kernel_exported_for_two_signatures_serves_both():
+    # as gauss_shoot_clamped, called with writable and with read-only nodes
+    writes = [["array", "float64", 2, "C", False], *SPEC[1:]]  # the kernel may write into its first argument
+    g = _aot.guarded("k", [(lambda *a: "first", writes), (lambda *a: "second", SPEC)],
+                     lambda name: (lambda *a: "numba"))
+    a = _args()
+    assert g(*a) == "first"
+    a[0].setflags(write=False)
+    assert g(*a) == "second"
+    a[1] = np.float32(1.0)
+    assert g(*a) == "numba"
 
 
 def test_the_module_name_follows_the_kernel_sources(tmp_path, monkeypatch):
@@ -141,7 +154,7 @@ def test_a_damaged_module_is_reported_once_and_numba_serves(tmp_path, monkeypatc
     where.mkdir()
     name = _aot.module_name()
     (where / (name + _aot._suffix())).write_bytes(b"not a shared object")
-    (where / (name + ".json")).write_text(json.dumps({"kernels": {"shoot": SPEC}}))
+    (where / (name + ".json")).write_text(json.dumps({"exports": {"shoot": [["shoot", SPEC]]}}))
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(_jit, "_NOTED", set())
     assert _aot.load(lambda name: None) == {} and _aot.load(lambda name: None) == {}

@@ -8,6 +8,7 @@ import io
 import sys
 import tempfile
 import time
+from types import ModuleType
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,24 +25,30 @@ def register(sub: argparse._SubParsersAction) -> None:
 def training() -> None:
     """What the kernels are compiled for: the README's main job (``tendril perversion`` on the
     paper's parameters), a shooting solve at mu = -0.1, a collocation solve near K^2/Gamma, a short
-    family, and a clamped rod with a few points of its branch."""
+    family, a clamped rod, and ``tendril force-extension`` of a rod of 3 turns."""
     import tendril as t
-    from tendril.finite import ClampedRod, force_extension, solve_clamped
+    from tendril.finite import ClampedRod, solve_clamped
 
-    from . import perversion
+    from . import force_extension, perversion
 
-    parser = argparse.ArgumentParser()
-    perversion.register(parser.add_subparsers())
-    with tempfile.TemporaryDirectory() as out, contextlib.redirect_stdout(io.StringIO()):
-        args = parser.parse_args(["perversion", "--out", out])
-        args.func(args)
+    with tempfile.TemporaryDirectory() as out:
+        _command(perversion, ["perversion", "--out", out])
+        _command(force_extension, ["force-extension", "--turns", "3", "--out", out])
     rod = t.Rod()
     t.solve_perversion(rod, mu=-0.1, method="shooting")
     t.solve_perversion(rod, 1.333)
     t.perversion_family(rod, n=4)
     p = ClampedRod(rod, turns=3)
     solve_clamped(p, z=0.6 * p.L)
-    force_extension(p, z_min=0.55, perversions=(1,), max_points=8)
+
+
+def _command(module: ModuleType, argv: list[str]) -> None:
+    """Run the command of ``module`` (``tendril._cli.<name>``) on ``argv``, its output discarded."""
+    parser = argparse.ArgumentParser()
+    module.register(parser.add_subparsers())
+    args = parser.parse_args(argv)
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        args.func(args)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -58,5 +65,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"tendril compile: ahead-of-time module not built: {e} (numba's disk cache is filled: "
               "tendril compile --no-aot does only that)", file=sys.stderr)
         return 1
-    print(f"compiled {len(built.kernels)} kernels ahead of time in {built.seconds:.1f} s: {built.path}")
+    print(f"compiled {len(built.kernels)} kernels ({built.signatures} signatures) ahead of time in "
+          f"{built.seconds:.1f} s: {built.path}")
     return 0

@@ -1,16 +1,16 @@
 """Ahead-of-time compiled kernels: the kernels that the common solves reach, built once by
 ``tendril compile`` (:func:`build`) into one extension module in the kernel cache, so that a fresh
 process neither imports numba (0.17 s) nor sets up numba's compiler to load cached machine code
-(0.25 s): its first solve then takes about 0.1 s of kernel loading less than half a second
+(0.25 s): a first solve in the middle of the range then takes 0.09 s instead of 0.5 s
 (benchmarks/perversion.py, "first solve").
 
 * :func:`build` compiles the kernels with numba as always (:func:`._jit.compile_all`), runs a
   workload (``tendril compile``'s: one solve of each kind, the README's main job among them) to
-  learn each kernel's argument types at its first call, and exports every kernel called from Python with that signature
-  through :mod:`numba.pycc`, numba's ahead-of-time compiler (the only one numba has; it is pending
-  deprecation since numba 0.57 with no replacement yet: if it is gone, :func:`build` says so and the
-  disk cache of the JIT-compiled kernels still works).  The code is the same: numba compiles the
-  same functions with the same options, for a generic CPU of the platform (safe to share).
+  learn the argument types of each kernel's calls from Python, and exports every kernel so called,
+  once for each signature, through :mod:`numba.pycc`, numba's ahead-of-time compiler (the only one
+  numba has; it is pending deprecation since numba 0.57 with no replacement yet: if it is gone,
+  :func:`build` says so and the disk cache of the JIT-compiled kernels still works).  The code is
+  the same: numba compiles the same functions with the same options, for this CPU (:func:`host_cpu`).
 * :func:`load` finds the module built for exactly this code (the name carries a hash of the kernel
   sources and of the numba, NumPy and Python versions: :func:`module_name`) and returns its
   functions, each behind a guard (:func:`guarded`): an exported function does not check its
@@ -150,13 +150,14 @@ def load(fallback: Callable[[str], Callable[..., Any]]) -> dict[str, Callable[..
     if so is None:
         return {}
     try:
-        specs = json.loads(so.with_name(name + ".json").read_text())["kernels"]
+        exports = json.loads(so.with_name(name + ".json").read_text())["exports"]
         spec = importlib.util.spec_from_file_location(name, so)
         if spec is None or spec.loader is None:
             return {}
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-        return {k: guarded(k, getattr(module, k), args, fallback) for k, args in specs.items()}
+        return {k: guarded(k, [(getattr(module, e), args) for e, args in variants], fallback)
+                for k, variants in exports.items()}
     except Exception as e:  # a damaged file: numba serves every kernel, as without it
         from ._jit import note
 
@@ -179,22 +180,22 @@ def _test(i: int, arg: Sequence[Any]) -> str:
             f"(fl := {v}.flags).{flags[0]}" + "".join(f" and fl.{f}" for f in flags[1:]))
 
 
-def guarded(name: str, f: Callable[..., Any], args: Sequence[Sequence[Any]],
+def guarded(name: str, variants: Sequence[tuple[Callable[..., Any], Sequence[Sequence[Any]]]],
             fallback: Callable[[str], Callable[..., Any]]) -> Callable[..., Any]:
-    """``f`` (an exported kernel) for calls whose arguments have exactly the types ``args``, and
-    ``fallback(name)`` (numba) for any other call.  The test is written out as Python source for
-    the signature and compiled once (as :func:`collections.namedtuple` does): 1.9 us for the 17
-    arguments of ``shoot`` against 3.8 us for a loop over per-argument tests, next to a shot of
-    about 40 us."""
-    n = len(args)
-    test = " and ".join(_test(i, a) for i, a in enumerate(args)) or "True"
+    """The exported function of the first of ``variants`` = [(f, argument types), ...] whose types
+    the arguments of a call have exactly, and ``fallback(name)`` (numba) for any other call.  The
+    tests are written out as Python source for the signatures and compiled once (as
+    :func:`collections.namedtuple` does): 1.9 us for the 17 arguments of ``shoot`` against 3.8 us
+    for a loop over per-argument tests, next to a shot of about 40 us."""
+    n = len(variants[0][1])
     unpack = f"        {''.join(f'a{i}, ' for i in range(n))}= a\n" if n else ""
+    tests = "".join(f"        if {' and '.join(_test(i, a) for i, a in enumerate(args)) or 'True'}:\n"
+                    f"            return f{k}(*a)\n" for k, (_, args) in enumerate(variants))
     source = (f"def {name}(*a):\n"
-              f"    if len(a) == {n}:\n{unpack}"
-              f"        if {test}:\n"
-              f"            return f(*a)\n"
+              f"    if len(a) == {n}:\n{unpack}{tests}"
               f"    return fallback(name)(*a)\n")
-    namespace: dict[str, Any] = {"np": np, "DTYPES": _DTYPES, "f": f, "fallback": fallback, "name": name}
+    namespace: dict[str, Any] = {"np": np, "DTYPES": _DTYPES, "fallback": fallback, "name": name}
+    namespace.update({f"f{k}": f for k, (f, _) in enumerate(variants)})
     exec(compile(source, f"<guard of {name}>", "exec"), namespace)
     call: Callable[..., Any] = namespace[name]
     return call
@@ -211,24 +212,23 @@ def _arg_spec(t: Any) -> list[Any] | None:
     return [str(t)] if str(t) in _SCALARS else None
 
 
-def _called_from_python(workload: Callable[[], None]) -> dict[str, tuple[Any, Any]]:
-    """The kernels that ``workload`` calls from Python, each with its numba dispatcher and the compiled
-    signature of its first such call.  The workload runs twice: once to compile (or load) everything
-    it needs, then with a recorder in place of every kernel in the Python namespaces (the compiled
-    kernels call each other directly, so only calls from Python are recorded; a kernel called only
-    from other kernels needs no export)."""
+def _called_from_python(workload: Callable[[], None]) -> dict[str, tuple[Any, list[Any]]]:
+    """The kernels that ``workload`` calls from Python, each with its numba dispatcher and the
+    compiled signatures of those calls, in the order they first occur.  The workload runs twice:
+    once to compile (or load) everything it needs, then with a recorder in place of every kernel in
+    the Python namespaces (the compiled kernels call each other directly, so only calls from Python
+    are recorded; a kernel called only from other kernels needs no export)."""
     import numba
 
     from . import _jit
 
     dispatchers = _jit.numba_dispatchers()
     workload()
-    first: dict[str, tuple[Any, ...]] = {}
+    seen: dict[str, dict[tuple[Any, ...], None]] = {}
 
     def recorder(name: str, d: Any) -> Callable[..., Any]:
         def call(*a: Any) -> Any:
-            if name not in first:
-                first[name] = tuple(numba.typeof(x) for x in a)
+            seen.setdefault(name, {})[tuple(numba.typeof(x) for x in a)] = None
             return d(*a)
 
         return call
@@ -238,22 +238,21 @@ def _called_from_python(workload: Callable[[], None]) -> dict[str, tuple[Any, An
         workload()
     finally:
         _jit._install(dispatchers)
-    found = {}
-    for name, types in first.items():
-        d = dispatchers[name]
-        if types in d.overloads:
-            found[name] = (d, d.overloads[types].signature)
-    return found
+    return {name: (dispatchers[name], [dispatchers[name].overloads[t].signature for t in types
+                                       if t in dispatchers[name].overloads])
+            for name, types in seen.items()}
 
 
 class AOTBuild:
-    """What :func:`build` made: ``path`` of the module, the ``kernels`` in it, ``seconds`` taken."""
+    """What :func:`build` made: ``path`` of the module, the ``kernels`` in it, the number of
+    ``signatures`` exported (a kernel called with several), ``seconds`` taken."""
 
-    def __init__(self, path: Path, kernels: list[str], seconds: float) -> None:
-        self.path, self.kernels, self.seconds = path, kernels, seconds
+    def __init__(self, path: Path, kernels: list[str], signatures: int, seconds: float) -> None:
+        self.path, self.kernels, self.signatures, self.seconds = path, kernels, signatures, seconds
 
     def __repr__(self) -> str:
-        return f"AOTBuild({str(self.path)!r}, {len(self.kernels)} kernels, {self.seconds:.1f} s)"
+        return (f"AOTBuild({str(self.path)!r}, {len(self.kernels)} kernels, {self.signatures} signatures, "
+                f"{self.seconds:.1f} s)")
 
 
 def build(workload: Callable[[], None], where: Path | None = None) -> AOTBuild:
@@ -275,18 +274,20 @@ def build(workload: Callable[[], None], where: Path | None = None) -> AOTBuild:
     signatures = _called_from_python(workload)
     name = module_name()
     target.mkdir(parents=True, exist_ok=True)
-    specs: dict[str, list[list[Any]]] = {}
+    specs: dict[str, list[tuple[str, list[Any]]]] = {}
     with tempfile.TemporaryDirectory(dir=target, prefix=".build-") as tmp:
         cc = CC(name)
         cc.output_dir = tmp
         cc.verbose = False
         cc.target_cpu = "host" if host_cpu() else ""
-        for kname, (d, sig) in signatures.items():
-            args = [_arg_spec(a) for a in sig.args]
-            if any(a is None for a in args):
-                continue
-            cc.export(kname, sig)(d.py_func)
-            specs[kname] = args  # type: ignore[assignment]
+        for kname, (d, sigs) in signatures.items():
+            for sig in sigs:
+                args = [_arg_spec(a) for a in sig.args]
+                if any(a is None for a in args):
+                    continue
+                export = kname if kname not in specs else f"{kname}__{len(specs[kname])}"
+                cc.export(export, sig)(d.py_func)
+                specs.setdefault(kname, []).append((export, args))
         if not specs:
             raise RuntimeError("the workload called no kernel: nothing to compile")
         try:
@@ -297,11 +298,12 @@ def build(workload: Callable[[], None], where: Path | None = None) -> AOTBuild:
                                "it needs a C compiler (gcc or clang)") from e
         built = next(Path(tmp).glob(name + "*" + _suffix()))
         meta = Path(tmp) / (name + ".json")
-        meta.write_text(json.dumps({"kernels": specs}, indent=0))
+        meta.write_text(json.dumps({"exports": specs}, indent=0))
         os.replace(meta, target / meta.name)
         os.replace(built, target / (name + _suffix()))  # last: the module marks a complete build
     for old in target.glob(PREFIX + "*"):
         if not old.name.startswith(name):
             with contextlib.suppress(OSError):
                 old.unlink()
-    return AOTBuild(target / (name + _suffix()), sorted(specs), time.perf_counter() - t0)
+    return AOTBuild(target / (name + _suffix()), sorted(specs), sum(map(len, specs.values())),
+                    time.perf_counter() - t0)
