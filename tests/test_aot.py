@@ -121,9 +121,16 @@ def _child(cache: Path, mode: str = "") -> tuple[dict, str]:
     return json.loads(r.stdout.strip().splitlines()[-1]), r.stderr
 
 
+#: a module of older kernel code for this interpreter, and one for another Python
+STALE, OTHER_PYTHON = _aot.PREFIX + "0" * 16, _aot.PREFIX + "0" * 16 + ".cpython-399-x86_64-linux-gnu.so"
+
+
 @pytest.fixture(scope="module")
 def built(tmp_path_factory) -> Path:
     cache = tmp_path_factory.mktemp("cache")
+    (cache / "tendril_aot").mkdir()
+    for stale in (STALE + _aot._suffix(), STALE + ".json", OTHER_PYTHON):
+        (cache / "tendril_aot" / stale).write_text("an older build")
     try:
         _aot.build(lambda: t.solve_perversion(t.Rod(), mu=-0.1, method="shooting").max_curvature,
                    where=cache / "tendril_aot")
@@ -139,6 +146,12 @@ def test_a_fresh_process_solves_from_the_built_module_without_numba(built):
     assert out["T"] == ref.tension and out["kappa"] == ref.max_curvature
     assert np.array_equal(np.array(out["Y"]), ref._Y)
     assert math.isclose(out["T"], t.asymptotic_helix(t.Rod(), mu=-0.1).tension, rel_tol=1e-15)
+
+
+def test_a_build_removes_older_modules_of_this_python_only(built):
+    names = {p.name for p in (built / "tendril_aot").iterdir()}
+    assert OTHER_PYTHON in names and not {STALE + _aot._suffix(), STALE + ".json"} & names
+    assert {_aot.module_name() + _aot._suffix(), _aot.module_name() + ".json"} <= names
 
 
 def test_a_call_the_module_was_not_built_for_goes_to_numba(built):

@@ -301,9 +301,10 @@ def build(workload: Callable[[], None], where: Path | None = None) -> AOTBuild:
         meta.write_text(json.dumps({"exports": specs}, indent=0))
         os.replace(meta, target / meta.name)
         os.replace(built, target / (name + _suffix()))  # last: the module marks a complete build
-    for old in target.glob(PREFIX + "*"):
+    for old in target.glob(PREFIX + "*" + _suffix()):  # older code for this interpreter (not other Pythons')
         if not old.name.startswith(name):
-            with contextlib.suppress(OSError):
-                old.unlink()
+            for stale in (old.with_name(old.name[:-len(_suffix())] + ".json"), old):
+                with contextlib.suppress(OSError):
+                    stale.unlink()
     return AOTBuild(target / (name + _suffix()), sorted(specs), sum(map(len, specs.values())),
                     time.perf_counter() - t0)
