@@ -213,3 +213,53 @@ def test_the_module_lives_where_the_numba_cache_does(tmp_path, monkeypatch):
     writable = _aot._writable
     monkeypatch.setattr(_aot, "_writable", lambda d: "site" not in d.parts and writable(d))  # read-only
     assert _aot.cache_dir() == tmp_path / "xdg" / "tendril" / "numba"
+
+
+READ_ONLY_CHILD = """
+import json, sys
+import tendril as t
+assert t.__file__.startswith(sys.argv[2]), t.__file__
+if sys.argv[1] == "build":  # what tendril compile does, for one solve
+    from tendril.numerics.compiled import build_ahead_of_time
+    built = build_ahead_of_time(lambda: t.solve_perversion(t.Rod(), mu=-0.1, method="shooting").max_curvature)
+    print(json.dumps({"path": str(built.path)}))
+else:
+    p = t.solve_perversion(t.Rod(), mu=-0.1, method="shooting")
+    print(json.dumps({"numba": "numba" in sys.modules, "T": p.tension, "kappa": p.max_curvature}))
+"""
+
+
+def test_a_read_only_installation_builds_and_loads_the_module_in_the_user_cache_folder(tmp_path):
+    import shutil
+    import stat
+
+    from _permissions import obeys_permissions
+
+    prefix = obeys_permissions()
+    if prefix is None:
+        pytest.skip("cannot run a child that obeys file permissions here (root without setpriv)")
+    tmp_path.chmod(0o755)
+    site = tmp_path / "site"
+    shutil.copytree(Path(t.__file__).resolve().parent, site / "tendril", ignore=shutil.ignore_patterns("__pycache__"))
+    (tmp_path / "child.py").write_text(READ_ONLY_CHILD)
+    xdg = tmp_path / "xdg"
+    xdg.mkdir()
+    paths = [site, *site.rglob("*")]
+    for p in paths:  # read-only, as a system site-packages
+        p.chmod(p.stat().st_mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "TENDRIL_AOT"))}
+    env |= {"PYTHONPATH": str(site), "HOME": "/nonexistent", "XDG_CACHE_HOME": str(xdg),
+            "PYTHONDONTWRITEBYTECODE": "1"}
+    try:
+        runs = [subprocess.run([*prefix, sys.executable, str(tmp_path / "child.py"), mode, str(site / "tendril")],
+                               capture_output=True, text=True, env=env, timeout=600) for mode in ("build", "solve")]
+    finally:
+        for p in paths:
+            p.chmod(p.stat().st_mode | stat.S_IWUSR)
+    for r in runs:
+        assert r.returncode == 0, r.stderr
+    built, solved = (json.loads(r.stdout.strip().splitlines()[-1]) for r in runs)
+    assert Path(built["path"]).parent == xdg / "tendril" / "numba"
+    assert not any((site / "tendril").rglob(_aot.PREFIX + "*"))  # nothing beside the read-only sources
+    ref = t.solve_perversion(t.Rod(), mu=-0.1, method="shooting")
+    assert not solved["numba"] and solved["T"] == ref.tension and solved["kappa"] == ref.max_curvature
