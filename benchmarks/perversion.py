@@ -293,7 +293,7 @@ def ahead_of_time_module() -> str | None:
         from tendril.numerics.kernels import _aot
     except ImportError:
         return None
-    found = _aot._find(_aot.module_name())
+    found = _aot.built_module()
     return None if found is None else str(found)
 
 

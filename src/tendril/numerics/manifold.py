@@ -1,6 +1,6 @@
 """The invariant subspaces of a helix X+ and the chart of its unstable manifold (section 7,
-docs/errata.md #9): E^u from a null space or an ordered Schur form, well conditioned through T*, the level set of the first integrals
-(23)-(25), labels of the orbits on W^u(X+) independent of the start distance, and why shooting
+docs/errata.md #9): E^u from a null space or an ordered Schur form, well conditioned through T*,
+the level set of the first integrals (23)-(25), labels of the orbits on W^u(X+) independent of the start distance, and why shooting
 cannot resolve the connection towards K^2/Gamma (:func:`amplification`)."""
 
 from __future__ import annotations
@@ -99,9 +99,7 @@ def _unstable_null_space(J: NDArray, helix: Helix) -> NDArray | None:
     dgees) for the SciPy import it saves a first solve: 0.13 s of 0.2 s."""
     l1, l2 = helix.eigenvalues[0], helix.eigenvalues[1]
     s, p = float((l1 + l2).real), float((l1 * l2).real)
-    M = J @ J - s * J
-    M[np.diag_indices(6)] += p
-    _, sv, Vt = np.linalg.svd(M)
+    _, sv, Vt = np.linalg.svd(J @ J - s * J + p * np.eye(6))
     if not (sv[3] >= NULL_SPACE_MIN_GAP * sv[0] and sv[4] <= 1e-8 * sv[3]):
         return None
     return np.ascontiguousarray(Vt[4:].T)

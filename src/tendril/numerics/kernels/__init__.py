@@ -7,7 +7,8 @@ between its mesh points by :mod:`.evaluation`) and dense output
 (:mod:`.dense`).
 
 They are plain Python over NumPy arrays.  Nothing is compiled at import (``import tendril`` stays
-light); the first call of any kernel compiles all of them (:mod:`._jit`).  Only
+light); the first call of any kernel compiles all of them (:mod:`._jit`), or installs the
+ahead-of-time module that ``tendril compile`` built (:mod:`._aot`).  Only
 :mod:`tendril.numerics` imports this package (a test checks it).
 """
 

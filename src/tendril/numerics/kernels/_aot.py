@@ -12,7 +12,7 @@ process neither imports numba (0.17 s) nor sets up numba's compiler to load cach
   :func:`build` says so and the disk cache of the JIT-compiled kernels still works).  The code is
   the same: numba compiles the same functions with the same options, for this CPU (:func:`host_cpu`).
 * :func:`load` finds the module built for exactly this code (the name carries a hash of the kernel
-  sources and of the numba, NumPy and Python versions: :func:`module_name`) and returns its
+  sources, of the numba, NumPy and Python versions and of the CPU: :func:`module_name`) and returns its
   functions, each behind a guard (:func:`guarded`): an exported function does not check its
   arguments (a float32 array or a list where it was built for a float64 array crashes the process),
   so the guard compares each argument with the signature and hands any other call to numba, which
@@ -46,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["build", "load", "module_name", "cache_dir", "guarded", "host_cpu", "AOTBuild"]
+__all__ = ["build", "load", "built_module", "module_name", "cache_dir", "guarded", "host_cpu", "AOTBuild"]
 
 PREFIX = "tendril_kernels_"
 
@@ -138,6 +138,11 @@ def _find(name: str) -> Path | None:
     return None
 
 
+def built_module() -> Path | None:
+    """The module :func:`load` would load (built for this code), or None."""
+    return _find(module_name())
+
+
 def load(fallback: Callable[[str], Callable[..., Any]]) -> dict[str, Callable[..., Any]]:
     """The guarded functions of the module built for this code (:func:`module_name`), by kernel
     name; empty when there is none, ``TENDRIL_AOT=0``, or it cannot be loaded (then numba serves
@@ -145,10 +150,10 @@ def load(fallback: Callable[[str], Callable[..., Any]]) -> dict[str, Callable[..
     module was not built for."""
     if os.environ.get("TENDRIL_AOT", "1") == "0":
         return {}
-    name = module_name()
-    so = _find(name)
+    so = built_module()
     if so is None:
         return {}
+    name = so.name[:-len(_suffix())]
     try:
         exports = json.loads(so.with_name(name + ".json").read_text())["exports"]
         spec = importlib.util.spec_from_file_location(name, so)
