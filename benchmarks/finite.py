@@ -4,8 +4,13 @@ Prints, from one run (K = 1, Lambda = 1, Gamma = 0.75; medians of CPU time after
 the ratio of each to its baseline measured in the same run:
 
 1. one equilibrium of a rod of ``--turns`` natural turns (default 10) from a neighbouring point
-   (z/L = 0.6 from the solution at z/L = 0.61): ``solve_clamped(..., guess=neighbour)`` (with its
-   second-mesh error estimate; and without it, ``estimate=False``);
+   (z/L = 0.6 from the solution at z/L = 0.61): ``solve_clamped(..., guess=neighbour)``, with its
+   second-mesh error estimate (and without it, ``estimate=False``): from a neighbour whose Taylor
+   series in z is built (:mod:`tendril.numerics.series`: what every solve after the first from it,
+   or from a solution corrected from it, finds), from a fresh neighbour (the first use builds the
+   series), along a chain z/L = 0.61, 0.60, ..., 0.37 each from the one before, and the baseline in
+   the same run: Newton's method from the neighbour's first-order prediction (the method before
+   the series: the neighbour's tangent without its series);
 2. the one-perversion branch from the bifurcation to z/L = 0.2 (``branch_from_straight``, at least
    200 points), with the shoots it makes per point (with the step derivatives: a Jacobian; without:
    a residual), and the same piece from ``force_extension`` with its table (once; ``--no-table``
@@ -27,6 +32,7 @@ machine, 8-9 s with one).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import sys
@@ -46,7 +52,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import _finite_bvp as ref  # noqa: E402
 from tendril import Rod  # noqa: E402
 from tendril.continuation import PALCSettings  # noqa: E402
-from tendril.finite import ClampedRod, branch_from_straight, force_extension, solve_clamped  # noqa: E402
+from tendril.finite import ClampedRod, ClampedSolution, branch_from_straight, force_extension, solve_clamped  # noqa: E402,E501
 
 K, LAM, GAM = 1.0, 1.0, 0.75
 
@@ -58,6 +64,30 @@ def cpu(f, repeat: int) -> float:
         f()
         out.append(time.process_time() - t)
     return statistics.median(out)
+
+
+def _first_use(p: ClampedRod, L: float) -> float:
+    """CPU seconds of one neighbour solve from a fresh solution (which builds its series)."""
+    near = solve_clamped(p, z=0.61 * L)
+    t = time.process_time()
+    solve_clamped(p, z=0.6 * L, guess=near)
+    return time.process_time() - t
+
+
+def _chain(p: ClampedRod, L: float, points: int = 24) -> float:
+    """CPU seconds per point of z/L = 0.60, 0.59, ... each solved from the one before."""
+    prev = solve_clamped(p, z=0.61 * L)
+    t = time.process_time()
+    for k in range(1, points + 1):
+        prev = solve_clamped(p, z=(0.61 - 0.01 * k) * L, guess=prev)
+    return (time.process_time() - t) / points
+
+
+def _first_order(sol: ClampedSolution) -> ClampedSolution:
+    """The solution with its tangent but not its series: solve_clamped from it takes Newton's method
+    from the first-order prediction."""
+    assert sol.tangent is not None
+    return dataclasses.replace(sol, tangent=dataclasses.replace(sol.tangent, series=None))
 
 
 def _count_shoots(f) -> dict[bool, int]:
@@ -93,10 +123,22 @@ def main() -> None:
 
     # 1. one equilibrium from a neighbour
     near = solve_clamped(p, z=0.61 * L)
+    first = statistics.median(_first_use(p, L) for _ in range(max(3, args.repeat // 2)))
     one = cpu(lambda: solve_clamped(p, z=0.6 * L, guess=near), args.repeat)
-    print(f"one equilibrium from a neighbour (solve_clamped, guess): {1e3 * one:.2f} ms (target 5 ms)")
     bare = cpu(lambda: solve_clamped(p, z=0.6 * L, guess=near, estimate=False), args.repeat)
-    print(f"  the same without the second-mesh error estimate (estimate=False): {1e3 * bare:.2f} ms")
+    plain = _first_order(near)
+    old = cpu(lambda: solve_clamped(p, z=0.6 * L, guess=plain), args.repeat)
+    old_bare = cpu(lambda: solve_clamped(p, z=0.6 * L, guess=plain, estimate=False), args.repeat)
+    chain = statistics.median(_chain(p, L) for _ in range(max(1, args.repeat // 2)))
+    print(f"one equilibrium from a neighbour with its series (solve_clamped, guess): {1e3 * one:.2f} ms "
+          f"(target 5 ms); baseline, Newton from the first-order prediction: {1e3 * old:.2f} ms "
+          f"(ratio {old / one:.2f})")
+    print(f"  without the second-mesh error estimate (estimate=False): {1e3 * bare:.2f} ms; baseline "
+          f"{1e3 * old_bare:.2f} ms (ratio {old_bare / bare:.2f})")
+    print(f"  from a fresh neighbour (its first use builds the series): {1e3 * first:.2f} ms (ratio to the "
+          f"baseline {old / first:.2f})")
+    print(f"  along a chain z/L = 0.61 -> 0.37 in steps of 0.01, each from the one before: {1e3 * chain:.2f} ms "
+          f"per point (ratio to the baseline {old / chain:.2f})")
 
     # 2. the one-perversion branch
     settings = PALCSettings(ds=0.02, ds_max=0.8 * L / 280, tol=1e-10, max_steps=5000, p_min=0.2 * L)

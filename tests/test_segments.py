@@ -82,6 +82,9 @@ def test_sensitivity_from_the_segment_factors() -> None:
     G, c, BL, rL, BR, rR = _system(4)
     _, _, lin = col._segment_solve(G, c, BL, rL, BR, rR)
     S = np.random.default_rng(5).standard_normal((N, 4 * D, D))
+    S[:, :, :3] = 0.0  # the structure of the clamped rod's stage sensitivities (what linearise_clamped
+    for j in range(4):  # writes): the stages never see x, and the (F, kappa) rows not q either
+        S[:, D * j + 7:D * j + D, 3:7] = 0.0
     band = col.BandLinearisation(*lin[:4], S, G=lin[5], nodes=lin[4])
     right_dp = np.random.default_rng(6).standard_normal(6)
     dY, dK = band.sensitivity(right_dp)

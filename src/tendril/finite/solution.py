@@ -41,6 +41,7 @@ from .problem import ClampedRod
 
 if TYPE_CHECKING:
     from ..geometry.thickness import SelfIntersection, Thickness
+    from ..numerics.series import CollocationSeries
 
 __all__ = ["ClampedSolution", "ClampedDiagnostics", "ClampedTangent", "make_solution", "SOLUTION_KEYS"]
 
@@ -83,12 +84,18 @@ class ClampedTangent:
     function theorem on the discrete equations, from the factored Jacobian of the last Newton step:
     :meth:`tendril.numerics.collocation.BandLinearisation.sensitivity`): the clamps ``ends`` it was
     solved for (their ``control`` and ``value``), the Gauss stage derivatives ``stages`` (N, 4, 13)
-    of the solution, and dY/dp (N+1, 13) and dK/dp (N, 4, 13).  Read-only arrays."""
+    of the solution, and dY/dp (N+1, 13) and dK/dp (N, 4, 13).  Read-only arrays.  Under
+    displacement control also the Taylor ``series`` of the discrete solution in z about the point
+    where the Jacobian was last factored (:class:`tendril.numerics.series.CollocationSeries`,
+    shared by the solutions corrected from it; the tangent is then the series' derivative), from
+    which :func:`~tendril.finite.solve_clamped` predicts and corrects a neighbour without a new
+    linearisation."""
 
     ends: ClampedEnds
     stages: NDArray
     dY: NDArray
     dstages: NDArray
+    series: CollocationSeries | None = None
 
     def __post_init__(self) -> None:
         for name in ("stages", "dY", "dstages"):

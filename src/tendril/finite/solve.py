@@ -39,6 +39,7 @@ from .._validate import ConvergenceError, ParameterError, Status, check_int, che
 from ..model import clamped as cm
 from ..numerics.bc import ClampedEnds
 from ..numerics.collocation import (
+    NEWTON_MARGIN,
     SAFETY,
     BVPSolution,
     ClampedSystem,
@@ -46,6 +47,7 @@ from ..numerics.collocation import (
     solve_coarse,
     solve_collocation,
 )
+from ..numerics.series import CollocationSeries, chord_solve
 from .equations import ClampedEquations, default_mesh
 from .linear import TRANSVERSE, critical_tensions
 from .problem import ClampedRod
@@ -54,7 +56,12 @@ from .solution import ClampedSolution, ClampedTangent, make_solution
 if TYPE_CHECKING:
     from ..continuation import Branch, PALCSettings
 
-__all__ = ["solve_clamped", "branch_from_straight", "newton_clamped", "controls", "equidistributed_mesh"]
+__all__ = ["solve_clamped", "branch_from_straight", "newton_clamped", "controls", "equidistributed_mesh", "CHORD_START"]
+
+#: the largest last term of a Taylor prediction that the simplified Newton method starts from (the
+#: steps contract by 0.02-0.1 near the factored point: from 1e-6 some 6 steps); from a worse one,
+#: Newton's method
+CHORD_START = 1e-6
 
 
 def controls(problem: ClampedRod, z: float | None, tension: float | None, rotation: float | None
@@ -231,13 +238,14 @@ def solve_clamped(problem: ClampedRod, *, z: float | None = None, tension: float
         f = _guess_function(problem, guess)
     bc = ClampedEnds(control, z=value if control == "z" else (z_fixed or 0.0),
                      tension=value if control == "tension" else 0.0, rotation=rot)
-    start = _prediction(problem, guess, bc, s) if intervals is None else None
+    series = _series_of(problem, guess, bc, s) if intervals is None else None
+    start = _prediction(problem, guess, bc, s) if intervals is None and series is None else None
     if estimate:
-        sol = _solve_refined(problem, bc, s, f, rot, tol, max_refine, start)
+        sol = _solve_refined(problem, bc, s, f, rot, tol, max_refine, start, series)
     else:
-        fine = _fine_solve(problem, bc, s, f, tol, start)
+        fine, tangent = _fine_solve(problem, bc, s, f, tol, start, series)
         sol = make_solution(problem, fine.s, fine.Y, rotation=rot, collocation_residual=fine.residual,
-                            iterations=fine.iterations, tangent=_tangent(bc, fine))
+                            iterations=fine.iterations, tangent=tangent)
     if guess is None and sol.perversions != perversions:
         raise ConvergenceError(
             f"the branch of {perversions} perversion(s) from the straight rod does not reach {control} = "
@@ -334,58 +342,108 @@ def _prediction(problem: ClampedRod, guess: Any, bc: ClampedEnds, s: NDArray
     return _hermite(problem, s, pred[0]), pred[1]
 
 
+def _series_of(problem: ClampedRod, guess: Any, bc: ClampedEnds, s: NDArray) -> CollocationSeries | None:
+    """The Taylor series in z that a guess on this problem and mesh carries
+    (:attr:`ClampedTangent.series`), when these clamps differ from its own in z alone; else None."""
+    if not (isinstance(guess, ClampedSolution) and guess.problem == problem and guess.s is s
+            and guess.tangent is not None and guess.tangent.series is not None):
+        return None
+    series = guess.tangent.series
+    return series if bc.control == "z" and series.ends.rotation == bc.rotation else None
+
+
 def _fine_solve(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callable[[NDArray], NDArray],
-                tol: float, start: tuple[Callable[[NDArray], NDArray], NDArray] | None) -> BVPSolution:
-    """Newton on the mesh s from the first-order prediction ``start`` when there is one, and from
-    ``guess`` if there is none or Newton fails from it (near a fold in the control the tangent is
-    large and the prediction can be worse than the neighbour itself)."""
+                tol: float, start: tuple[Callable[[NDArray], NDArray], NDArray] | None,
+                series: CollocationSeries | None = None) -> tuple[BVPSolution, ClampedTangent | None]:
+    """(solution on the mesh s, its tangent).  From the Taylor series of the guess when it has one
+    (:func:`tendril.numerics.series.chord_solve` with the series' factors; the tangent is the
+    series' derivative), else, or if that does not converge, Newton's method, keeping the stage
+    factors for the series of the result: from the series' prediction, else from the first-order
+    prediction ``start`` when there is one, and from ``guess`` if there is none or Newton fails
+    from it (near a fold in the control the tangent is large and the prediction can be worse than
+    the neighbour itself)."""
     system = ClampedSystem(problem.rod)
+    bound = None
+    if series is not None:
+        Y, K, dY, dK, last = series.predict(bc.value, tol)
+        if last <= CHORD_START:
+            chord = chord_solve(system, bc, s, Y, K, series.lin, tol=tol, newton_constant=series.newton_constant)
+            if chord is not None:
+                assert chord.stages is not None
+                return chord, ClampedTangent(bc, chord.stages, dY, dK, series=series)
+        start = (_hermite(problem, s, Y), K)
+        C = series.newton_constant  # the one-step rule of a start within the series' last term
+        bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
     if start is not None:
         try:
-            return solve_collocation(system, bc, s, start[0], tol=tol, stages=start[1])
+            fine = solve_collocation(system, bc, s, start[0], tol=tol, stages=start[1], keep=True,
+                                     newton_constant=bound)
+            return fine, _tangent(system, bc, fine)
         except ConvergenceError:
             pass
-    return solve_collocation(system, bc, s, guess, tol=tol)
+    fine = solve_collocation(system, bc, s, guess, tol=tol, keep=True)
+    return fine, _tangent(system, bc, fine)
 
 
-def _tangent(bc: ClampedEnds, sol: BVPSolution) -> ClampedTangent | None:
+def _tangent(system: ClampedSystem, bc: ClampedEnds, sol: BVPSolution) -> ClampedTangent | None:
     """dY/dp of a converged collocation solution for its clamps' control parameter (None without
-    the factored Jacobian)."""
+    the factored Jacobian), with the Taylor series in z under displacement control."""
     if sol.linearisation is None or sol.stages is None:
         return None
     dY, dK = sol.linearisation.sensitivity(bc.right_dp(np.asarray(sol.Y[-1])))
-    return ClampedTangent(bc, sol.stages, dY, dK)
+    series = None
+    if bc.control == "z" and sol.linearisation.factors is not None:
+        series = CollocationSeries(system, bc, sol.Y, sol.stages, sol.linearisation, (dY, dK),
+                                   newton_constant=sol.newton_constant)
+    return ClampedTangent(bc, sol.stages, dY, dK, series=series)
 
 
-def _coarse_solve(problem: ClampedRod, bc: ClampedEnds, fine: BVPSolution, tol: float) -> BVPSolution:
-    """The second-mesh solve of the error estimate (:func:`tendril.numerics.collocation.solve_coarse`)."""
-    return solve_coarse(ClampedSystem(problem.rod), bc, fine, tol=tol)
+def _coarse_solve(problem: ClampedRod, bc: ClampedEnds, fine: BVPSolution, tol: float,
+                  series: CollocationSeries | None = None) -> BVPSolution:
+    """The second-mesh solve of the error estimate: predicted and corrected from the coarse
+    series that the fine solution's series keeps (:attr:`CollocationSeries.coarse`) when it has one,
+    else (or if that does not converge) :func:`tendril.numerics.collocation.solve_coarse`, whose
+    series the fine series then keeps."""
+    system = ClampedSystem(problem.rod)
+    coarse_series = None if series is None else series.coarse
+    if coarse_series is not None:
+        Y, K, _, _, _ = coarse_series.predict(bc.value, tol)
+        chord = chord_solve(system, bc, np.asarray(fine.s)[::2], Y, K, coarse_series.lin, tol=tol)
+        if chord is not None:
+            return chord
+    coarse = solve_coarse(system, bc, fine, tol=tol, keep=series is not None)
+    if series is not None:
+        tangent = _tangent(system, bc, coarse)
+        series.coarse = None if tangent is None else tangent.series
+    return coarse
 
 
 def _solve_refined(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callable[[NDArray], NDArray],
                    rotation: float, tol: float, max_refine: int,
-                   start: tuple[Callable[[NDArray], NDArray], NDArray] | None = None) -> ClampedSolution:
-    """Newton on the mesh s (from the first-order prediction ``start`` if given) and on every other
-    point of it; while the error estimate misses SAFETY tol, a new mesh with more intervals and the
-    local error equidistributed (:func:`equidistributed_mesh`)."""
+                   start: tuple[Callable[[NDArray], NDArray], NDArray] | None = None,
+                   series: CollocationSeries | None = None) -> ClampedSolution:
+    """The solution on the mesh s (:func:`_fine_solve`: from the guess's ``series`` or the
+    first-order prediction ``start`` if given) and on every other point of it; while the error
+    estimate misses SAFETY tol, a new mesh with more intervals and the local error equidistributed
+    (:func:`equidistributed_mesh`)."""
     goal = SAFETY * tol
     est = math.inf
     N = s.size - 1
     for _ in range(max_refine + 1):
-        fine = _fine_solve(problem, bc, s, guess, tol, start)
+        fine, tangent = _fine_solve(problem, bc, s, guess, tol, start, series)
         s1, Y1 = np.asarray(fine.s), np.asarray(fine.Y)
-        coarse = _coarse_solve(problem, bc, fine, tol)
+        coarse = _coarse_solve(problem, bc, fine, tol, None if tangent is None else tangent.series)
         diff = np.max(np.abs(coarse.Y - Y1[::2]), axis=1) / 255.0
         est = float(np.max(diff))
         if est <= goal:
             return make_solution(problem, s1, Y1, rotation=rotation, error_estimate=est,
                                  collocation_residual=fine.residual, iterations=fine.iterations + coarse.iterations,
-                                 tangent=_tangent(bc, fine))
+                                 tangent=tangent)
         N = 2 * math.ceil(N * max(1.25, 1.1 * (est / goal) ** 0.125) / 2)
         # the local error of each interval of the coarse mesh: the growth of the difference over it
         local = np.abs(np.diff(diff)) + 1e-3 * est
         s = equidistributed_mesh(s1[::2], local, N)
-        guess, start = _hermite(problem, s1, Y1), None
+        guess, start, series = _hermite(problem, s1, Y1), None, None
     raise ConvergenceError(f"clamped rod: error estimate {est:.3g} above {goal:.3g} = {SAFETY:g} tol after "
                            f"{max_refine} mesh refinements ({N} intervals); loosen tol or raise max_refine",
                            Status.TOLERANCE_NOT_MET)

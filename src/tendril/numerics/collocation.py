@@ -39,7 +39,7 @@ from .system import NUMERICAL_ERRORS, KirchhoffSystem, kernel_params
 
 __all__ = ["BVPSolution", "BandLinearisation", "solve_collocation", "collocate", "solve_half_orbit", "collocate_half_orbit",
            "mesh_step", "MESH_STEP", "FAST_STEP", "SAFETY", "ClampedSystem", "GaussShooting", "cubic_hermite",
-           "coarse_guess", "solve_coarse", "NEWTON_MARGIN"]
+           "coarse_guess", "solve_coarse", "NEWTON_MARGIN", "StageFactors", "stage_guess"]
 
 #: Mesh step in units of 1/|lambda| (lambda the slowest unstable eigenvalue of X+): the order-8
 #: scheme then meets 1e-10 with margin (the error estimate refines the mesh if not).
@@ -111,28 +111,73 @@ class BandLinearisation:
     S: NDArray
     G: NDArray | None = None
     nodes: NDArray | None = None
+    #: the factored stage matrices of every interval, for right-hand sides in the stage equations
+    #: (:meth:`solve`; ``solve_collocation(..., keep=True)``); None otherwise
+    factors: StageFactors | None = None
 
     def sensitivity(self, right_dp: NDArray) -> tuple[NDArray, NDArray]:
         """(dY/dp (N+1, n), dK/dp (N, m, n)) from d right(Y(b); p) / dp (``right_dp``, shape
         (n - kL,)): the collocation equations do not depend on p, so J dY/dp = -(0, ..., 0,
         right_dp) (the implicit function theorem), and the stages follow by dK = S dY."""
+        return self.solve(None, None, np.zeros(self.S.shape[2] - right_dp.size), -right_dp)
+
+    def solve(self, stage_rhs: NDArray | None, mesh_rhs: NDArray | None, rL: NDArray, rR: NDArray
+              ) -> tuple[NDArray, NDArray]:
+        """(dY (N+1, n), dK (N, m, n)) solving the linearised collocation equations of the factored
+        Jacobian J for a right-hand side: dK_ij - J_ij (dy_i + h sum_l A_jl dK_il) = stage_rhs[i, j]
+        (N, m, n), dy_{i+1} - dy_i - h sum_j b_j dK_ij = mesh_rhs[i] (N, n) (None: zero), BL dy_0 = rL,
+        BR dy_N = rR.  The stage equations are solved with the kept stage factors (needs
+        :attr:`factors` when stage_rhs is given), then the mesh equations with the band factors."""
         from scipy.linalg.lapack import dgbtrs
 
-        N, d = self.S.shape[0], self.S.shape[2]
-        rows = N + 1 if self.nodes is None else self.nodes.size
-        b = np.zeros(d * rows)
-        b[b.size - right_dp.size:] = -right_dp
+        N, nm, d = self.S.shape
+        c = np.zeros((N, d)) if mesh_rhs is None else np.array(mesh_rhs, dtype=float)
+        T = np.zeros((N, nm // d, d)) if stage_rhs is None else np.empty((N, nm // d, d))
+        if stage_rhs is not None:
+            if self.factors is None:
+                raise ValueError("this linearisation kept no stage factors (solve_collocation(..., keep=True))")
+            self.factors.solve(stage_rhs, c, T)
+        if self.nodes is None:
+            b = np.concatenate([rL, c.ravel(), rR])
+        else:
+            assert self.G is not None
+            M = self.nodes.size - 1
+            q = np.empty((M, d))
+            kn.segment_rhs(self.G, c, self.nodes, M, q)
+            b = np.concatenate([rL, q.ravel(), rR])
         x, info = dgbtrs(self.lu, self.kl, self.ku, b, self.piv)
         if info != 0:
             raise ValueError(f"dgbtrs failed (info = {info})")
         if self.nodes is None:
             dY = x.reshape(N + 1, d)
         else:
-            assert self.G is not None
             dY = np.empty((N + 1, d))
-            kn.expand_segments(self.G, np.zeros((N, d)), self.nodes, self.nodes.size - 1, x.reshape(-1, d), dY)
-        dK = np.einsum("ijk,ik->ij", self.S, dY[:-1]).reshape(N, self.S.shape[1] // d, d)
-        return dY, dK
+            kn.expand_segments(self.G, c, self.nodes, self.nodes.size - 1, x.reshape(-1, d), dY)
+        kn.stage_map(self.S, dY, T, T)
+        return dY, T
+
+
+class StageFactors:
+    """The factored stage matrices (I - h A (x) J) of every interval of a clamped-rod linearisation
+    (kept by :func:`tendril.numerics.kernels.linearise_clamped`), copied into lanes (the interval
+    the last axis: :func:`tendril.numerics.kernels.lane_factors`), and :meth:`solve` for new
+    right-hand sides of the stage equations (0.15 ms on 304 intervals, a third of the interval by
+    interval back substitution with :func:`tendril.numerics.kernels.frozen_stage_apply`)."""
+
+    def __init__(self, hs: NDArray, kept: tuple[NDArray, ...]) -> None:
+        Fw, Fq, Pw, Pq, Cqw, Cxq = kept
+        N, m = Cqw.shape[0], Cqw.shape[1]
+        self.hs = np.ascontiguousarray(hs, dtype=float)
+        self.shape = (N, m, 13)
+        self._lanes = (np.empty((6 * m, 6 * m, N)), np.empty((4 * m, 4 * m, N)), np.empty((6 * m, N), dtype=np.int64),
+                       np.empty((4 * m, N), dtype=np.int64), np.empty((m, 4, 6, N)), np.empty((m, 3, 4, N)))
+        kn.lane_factors(Fw, Fq, Pw, Pq, Cqw, Cxq, *self._lanes)
+        self._work = (np.empty((6 * m, N)), np.empty((4 * m, N)), np.empty((6, N)))
+
+    def solve(self, B: NDArray, c: NDArray, T: NDArray) -> None:
+        """T (N, m, 13) with (I - h A (x) J_i) T_i = B_i (B (N, m, 13)), and c (N, 13) += h sum_j b_j T_ij."""
+        kn.lane_stage_solve(self.hs, kn.GAUSS_A, kn.GAUSS_B, *self._lanes, np.ascontiguousarray(B, dtype=float), T, c,
+                            *self._work)
 
 
 def _fail(error: ConvergenceError, s: NDArray, Y: NDArray, iterations: int, throw: bool) -> BVPSolution:
@@ -144,7 +189,7 @@ def _fail(error: ConvergenceError, s: NDArray, Y: NDArray, iterations: int, thro
 def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryConditions, s: NDArray,
                       guess: Callable[[NDArray], NDArray], *, tol: float, max_iter: int = 25,
                       throw: bool = True, stages: NDArray | None = None,
-                      newton_constant: float | None = None) -> BVPSolution:
+                      newton_constant: float | None = None, keep: bool = False) -> BVPSolution:
     """Newton's method for the collocation equations of ``system`` with boundary conditions ``bc``
     on the mesh ``s`` (increasing), starting from ``guess`` (a function s -> Y of shape (n, 6)) at
     the mesh and stage points, or at the mesh points only with the first stage derivatives K given
@@ -156,7 +201,9 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
     solution on the finer mesh), also when C step^2, the error that quadratic convergence leaves
     after this step, is below 1e-3 ``tol``.  Otherwise (no convergence in ``max_iter`` iterations, divergence, a singular
     system) raises :class:`ConvergenceError` with the history, or with ``throw=False`` returns the
-    last iterate with that status."""
+    last iterate with that status.  ``keep`` (the clamped rod): the linearisation of the solution
+    keeps its factored stage matrices (:attr:`BandLinearisation.factors`, for
+    :mod:`tendril.numerics.series`)."""
     s = np.asarray(s, dtype=float)
     hs = np.diff(s)
     N, m, d = hs.size, kn.GAUSS_C.size, system.dimension
@@ -166,6 +213,7 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
     Kst = _first_stages(kind, guess, s, hs, stages, Xs, p, d)
     G, c = np.empty((N, d, d)), np.empty((N, d))
     S, t = np.empty((N, d * m, d)), np.empty((N, d * m))
+    kept = _stage_factors(N, m) if keep and kind == kn.CLAMPED else None
     history = []
     status = Status.MAX_ITERATIONS
     # corrections cannot fall below the rounding of the state: ~16 ulp of its largest component
@@ -178,7 +226,7 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
             if kind == kn.KIRCHHOFF:  # the 6-D kernel of fixed size (the n-generic one is slower)
                 res, pmin = kn.gauss_newton_kirchhoff(Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
             else:
-                res, pmin = kn.gauss_newton_system(kind, Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t)
+                res, pmin = kn.gauss_newton_system(kind, Y, Kst, hs, Xs, p, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t, kept)
             rL, BL = bc.left(Y[0])
             rR, BR = bc.right(Y[-1])
             if kind == kn.CLAMPED:  # the 13-D system: on the segment nodes, by LAPACK's gbsv
@@ -200,12 +248,12 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
         prev = history[-2][1] if len(history) > 1 else 0.0
         if (step <= target or (step < 1e-4 * prev and step**3 <= target * prev**2)
                 or (newton_constant is not None and newton_constant * step**2 <= target)):
-            return _converged(s, Y, Kst, it, res, step, history, lin, S)
+            return _converged(s, Y, Kst, it, res, step, history, lin, S, kept)
         # or when the corrections have stopped decreasing at a noise floor below 1e-2 tol: the
         # equations are met to rounding and the band solve of a long, ill-conditioned orbit turns
         # that rounding into corrections of this size, which bound the remaining error
         if it >= 3 and step <= 1e-2 * tol and step > 0.1 * prev and prev <= 1e-2 * tol:
-            return _converged(s, Y, Kst, it, res, step, history, lin, S)
+            return _converged(s, Y, Kst, it, res, step, history, lin, S, kept)
         if it >= 4 and step > 0.5 * history[-2][1] and step > 1e-6:
             status = Status.DIVERGED  # not converging (Newton's method should at least halve the step)
             break
@@ -233,14 +281,22 @@ def _first_stages(kind: int, guess: Callable[[NDArray], NDArray], s: NDArray, hs
     return K
 
 
+def _stage_factors(N: int, m: int) -> tuple[NDArray, ...]:
+    """Arrays for the factored stage matrices of N intervals of the clamped rod (Fw, Fq, Pw, Pq,
+    Cqw, Cxq of :func:`tendril.numerics.kernels.linearise_clamped`)."""
+    return (np.empty((N, 6 * m, 6 * m)), np.empty((N, 4 * m, 4 * m)), np.empty((N, 6 * m), dtype=np.int64),
+            np.empty((N, 4 * m), dtype=np.int64), np.empty((N, m, 4, 6)), np.empty((N, m, 3, 4)))
+
+
 def _converged(s: NDArray, Y: NDArray, Kst: NDArray, it: int, res: float, step: float,
                history: list[tuple[float, float]], lin: tuple[NDArray, NDArray, int, int, NDArray, NDArray] | None,
-               S: NDArray) -> BVPSolution:
+               S: NDArray, kept: tuple[NDArray, ...] | None = None) -> BVPSolution:
     """The converged solution with its stages, the factored last linearisation (band LAPACK path)
     and the observed quadratic constant max step_(k+1) / step_k^2."""
     steps = [h[1] for h in history]
     ratios = [b / a**2 for a, b in zip(steps[:-1], steps[1:], strict=True) if a > 0.0]
-    band = None if lin is None else BandLinearisation(*lin[:4], S, G=lin[5], nodes=lin[4])
+    factors = None if kept is None else StageFactors(np.diff(s), kept)
+    band = None if lin is None else BandLinearisation(*lin[:4], S, G=lin[5], nodes=lin[4], factors=factors)
     return BVPSolution(s, Y, it, res, step, math.nan, stages=Kst, linearisation=band,
                        newton_constant=max(ratios) if ratios else math.nan)
 
@@ -294,18 +350,27 @@ def coarse_guess(system: KirchhoffSystem | ClampedSystem, s: NDArray, Y: NDArray
 
 
 def solve_coarse(system: KirchhoffSystem | ClampedSystem, bc: BoundaryConditions, fine: BVPSolution, *,
-                 tol: float, throw: bool = True) -> BVPSolution:
+                 tol: float, throw: bool = True, keep: bool = False) -> BVPSolution:
     """Newton on every other point of the fine mesh from the fine solution (:func:`coarse_guess`),
     for the error estimate.  The start is within the coarse discretisation error, so the first step
     is of that size and quadratic convergence leaves C step^2 after it; C is bounded by
     NEWTON_MARGIN max(C_fine, 1), C_fine the constant observed on the fine mesh (the same equations
     on twice the intervals), and one step suffices when that bound times step^2 is below 1e-3 tol
     (:func:`solve_collocation`, ``newton_constant``; measured on a 10-turn clamped rod: C_fine =
-    0.24, first coarse step 1.5e-9, bound 2e-16; on the half perversions of a family 3 steps -> 1)."""
+    0.24, first coarse step 1.5e-9, bound 2e-16; on the half perversions of a family 3 steps -> 1).
+    ``keep``: as for :func:`solve_collocation`."""
     C = fine.newton_constant
     bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
     return solve_collocation(system, bc, fine.s[::2], coarse_guess(system, np.asarray(fine.s), np.asarray(fine.Y)),
-                             tol=tol, throw=throw, newton_constant=bound)
+                             tol=tol, throw=throw, newton_constant=bound, keep=keep)
+
+
+def stage_guess(system: KirchhoffSystem | ClampedSystem, guess: Callable[[NDArray], NDArray], s: NDArray) -> NDArray:
+    """The Gauss stage derivatives (N, 4, n) g(guess) at the stage points of the mesh ``s``, the
+    start of :func:`solve_collocation` from ``guess``."""
+    s = np.asarray(s, dtype=float)
+    kind = getattr(system, "kernel", kn.KIRCHHOFF)
+    return _first_stages(kind, guess, s, np.diff(s), None, system.reference, system.params, system.dimension)
 
 
 def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[NDArray], NDArray], *,

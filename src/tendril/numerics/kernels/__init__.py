@@ -2,7 +2,7 @@
 the right-hand side and first integrals (:mod:`.system`), the DOP853 integrator
 (:mod:`.integrator`), the unstable manifold and shooting (:mod:`.manifold`), Gauss collocation
 (:mod:`.collocation`, with the clamped rod's intervals linearised many at a time in
-:mod:`.batched`, its Newton systems solved on segment nodes by :mod:`.segments`, and evaluated
+:mod:`.batched`, its Newton systems solved on segment nodes by :mod:`.segments` and with a kept factorisation by :mod:`.series`, and evaluated
 between its mesh points by :mod:`.evaluation`) and dense output
 (:mod:`.dense`).
 
@@ -28,4 +28,5 @@ from .evaluation import *  # noqa: E402,F403
 from .integrator import *  # noqa: E402,F403
 from .manifold import *  # noqa: E402,F403
 from .segments import *  # noqa: E402,F403
+from .series import *  # noqa: E402,F403
 from .system import *  # noqa: E402,F403

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ._jit import jit
 
-__all__ = ["clamped_rhs", "clamped_jac"]
+__all__ = ["clamped_rhs", "clamped_jac", "clamped_bilinear"]
 
 
 @jit
@@ -72,3 +72,31 @@ def clamped_jac(Y, Xs, p, J):
     J[11, 12] = -((1.0 - G) * k1 - K) / L
     J[12, 10] = (1.0 - L) * k2 / G
     J[12, 11] = ((1.0 - L) * k1 - K) / G
+
+
+@jit
+def clamped_bilinear(v, u, p, out):
+    """The symmetric bilinear form B of :func:`clamped_rhs` (reference zero): the right-hand side
+    g is a quadratic polynomial with g(0) = 0, g(X) = g'(0) X + B(X, X), so that
+    g(X + V) = g(X) + g'(X) V + B(V, V) exactly; into out (13,)."""
+    L = p[1]
+    G = p[2]
+    w, a, b, c = v[3], v[4], v[5], v[6]
+    F1, F2, F3 = v[7], v[8], v[9]
+    k1, k2, k3 = v[10], v[11], v[12]
+    w_, a_, b_, c_ = u[3], u[4], u[5], u[6]
+    G1, G2, G3 = u[7], u[8], u[9]
+    l1, l2, l3 = u[10], u[11], u[12]
+    out[0] = a * c_ + c * a_ + w * b_ + b * w_
+    out[1] = b * c_ + c * b_ - w * a_ - a * w_
+    out[2] = w * w_ - a * a_ - b * b_ + c * c_
+    out[3] = -0.25 * (a * l1 + a_ * k1 + b * l2 + b_ * k2 + c * l3 + c_ * k3)
+    out[4] = 0.25 * (w * l1 + w_ * k1 + b * l3 + b_ * k3 - c * l2 - c_ * k2)
+    out[5] = 0.25 * (w * l2 + w_ * k2 + c * l1 + c_ * k1 - a * l3 - a_ * k3)
+    out[6] = 0.25 * (w * l3 + w_ * k3 + a * l2 + a_ * k2 - b * l1 - b_ * k1)
+    out[7] = 0.5 * (F2 * l3 + G2 * k3 - F3 * l2 - G3 * k2)
+    out[8] = 0.5 * (F3 * l1 + G3 * k1 - F1 * l3 - G1 * k3)
+    out[9] = 0.5 * (F1 * l2 + G1 * k2 - F2 * l1 - G2 * k1)
+    out[10] = 0.5 * (L - G) * (k3 * l2 + l3 * k2)
+    out[11] = -0.5 * (1.0 - G) * (k3 * l1 + l3 * k1) / L
+    out[12] = 0.5 * (1.0 - L) * (k1 * l2 + l1 * k2) / G

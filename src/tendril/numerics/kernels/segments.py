@@ -27,7 +27,7 @@ import numpy as np
 
 from ._jit import jit
 
-__all__ = ["condense_segments", "expand_segments"]
+__all__ = ["condense_segments", "expand_segments", "segment_rhs"]
 
 _N = 13
 
@@ -118,3 +118,25 @@ def expand_segments(G, c, nodes, M, dy_nodes, dy_out):
                 y[r] = dy_out[i + 1, r]
     for r in range(_N):
         dy_out[nodes[M], r] = dy_nodes[M, r]
+
+
+@jit
+def segment_rhs(G, c, nodes, M, q_out):
+    """q_out[k] (M, 13): the right-hand side of segment k's node equation dy_{i1} = P_k dy_{i0} +
+    q_k for the recurrence dy_{i+1} = G_i dy_i + c_i (:func:`condense_segments` with the products
+    and the nodes known: a new right-hand side for the factored node system)."""
+    q = np.empty(_N)
+    tq = np.empty(_N)
+    for k in range(M):
+        for r in range(_N):
+            q[r] = 0.0
+        for i in range(nodes[k], nodes[k + 1]):
+            for r in range(_N):
+                acc = c[i, r]
+                for l in range(_lo(r), _N):
+                    acc += G[i, r, l] * q[l]
+                tq[r] = acc
+            for r in range(_N):
+                q[r] = tq[r]
+        for r in range(_N):
+            q_out[k, r] = q[r]
