@@ -102,8 +102,14 @@ def test_kept_factors_solve_the_linearised_equations():
 
 
 def test_lane_stage_solve_is_the_interval_by_interval_one():
+    """The stage solve in lanes against the shooting's simplified Newton correction of each interval
+    (kernels.collocation._frozen_correction) for the stage residual of perturbed stages: the same
+    operations in the same order, so the same numbers."""
+    from tendril.numerics.kernels import collocation as kc
+
     sol = solve_clamped(P2, z=0.6 * P2.L)
-    Y, K = np.array(sol.Y), np.array(sol.tangent.stages)
+    Y = np.array(sol.Y)
+    K = np.array(sol.tangent.stages)
     hs = np.diff(sol.s)
     N, m = K.shape[0], K.shape[1]
     system = ClampedSystem(ROD)
@@ -111,15 +117,17 @@ def test_lane_stage_solve_is_the_interval_by_interval_one():
     kept = _stage_factors(N, m)
     kn.gauss_newton_system(kn.CLAMPED, Y, K, hs, system.reference, system.params, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t,
                            kept)
-    B = np.random.default_rng(2).standard_normal(K.shape)
-    T1 = B.copy()
-    for i in range(N):  # the simplified-Newton stage correction of the shooting, interval by interval
-        kn.frozen_stage_apply(hs[i], kn.GAUSS_A, i, *kept, T1[i], np.empty(6 * m), np.empty(4 * m), np.empty(6),
-                              np.empty(4))
-    T2, c2 = np.empty(K.shape), np.zeros((N, 13))
-    StageFactors(hs, kept).solve(B, c2, T2)
-    assert np.array_equal(T1, T2)  # the same operations in the same order
-    np.testing.assert_allclose(c2, hs[:, None] * np.einsum("j,ijq->iq", kn.GAUSS_B, T1), rtol=1e-14, atol=1e-14)
+    K += 1e-3 * np.random.default_rng(2).standard_normal(K.shape)  # a stage residual to correct
+    R, mesh = np.empty(K.shape), np.empty((N, 13))
+    kn.collocation_residual_clamped(Y, K, hs, system.reference, system.params, kn.GAUSS_A, kn.GAUSS_B, R, mesh)
+    T, c2 = np.empty(K.shape), np.zeros((N, 13))
+    StageFactors(hs, kept).solve(R, c2, T)
+    dK = np.empty((m, 13))
+    for i in range(N):
+        kc._frozen_correction(Y[i], K[i], hs[i], system.reference, system.params, kn.GAUSS_A, i, *kept, np.empty(13),
+                              np.empty(13), dK, np.empty(6 * m), np.empty(4 * m), np.empty(6), np.empty(4), 0.0)
+        assert np.array_equal(dK, T[i]), i
+    np.testing.assert_allclose(c2, hs[:, None] * np.einsum("j,ijq->iq", kn.GAUSS_B, T), rtol=1e-14, atol=1e-14)
 
 
 def test_taylor_coefficients_are_those_of_the_solution_path(near):

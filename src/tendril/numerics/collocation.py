@@ -162,7 +162,7 @@ class StageFactors:
     (kept by :func:`tendril.numerics.kernels.linearise_clamped`), copied into lanes (the interval
     the last axis: :func:`tendril.numerics.kernels.lane_factors`), and :meth:`solve` for new
     right-hand sides of the stage equations (0.15 ms on 304 intervals, a third of the interval by
-    interval back substitution with :func:`tendril.numerics.kernels.frozen_stage_apply`)."""
+    interval back substitution of the shooting's simplified Newton steps)."""
 
     def __init__(self, hs: NDArray, kept: tuple[NDArray, ...]) -> None:
         Fw, Fq, Pw, Pq, Cqw, Cxq = kept

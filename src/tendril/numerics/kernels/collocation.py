@@ -18,7 +18,7 @@ from .system import dev_rhs, jac_dev
 __all__ = ["GAUSS_A", "GAUSS_B", "GAUSS_C", "KIRCHHOFF", "CLAMPED", "gauss_newton_system", "gauss_newton_kirchhoff",
            "gauss_stage_guess", "gauss_update", "gauss_step_maps",
            "gauss_newton_generic", "gauss_shoot_clamped", "gauss_shoot_derivatives", "gauss_segment_products",
-           "bvp_banded_solve", "bvp_band_matrix", "frozen_stage_apply"]
+           "bvp_banded_solve", "bvp_band_matrix"]
 
 _GAUSS_M = 4
 #: the systems the kernels know (the ``kind`` argument)
@@ -305,9 +305,9 @@ def _frozen_correction(y, Ki, h, Xs, p, Ga, i, Fw, Fq, Pw, Pq, Cqw, Cxq, Ystage,
     """A simplified-Newton correction dK of the stages of interval i of the clamped rod: the exact
     stage residual, solved with the stage matrices of the last linearisation of that interval
     (:func:`.batched.linearise_clamped` with ``keep``: Fw, Fq, Pw, Pq, and the coupling blocks
-    Cqw = dq'/dw, Cxq = dx'/dq at its stages; :func:`frozen_stage_apply`, no Jacobian and no
-    factorisation).  Returns the largest stage residual; when it is at most ``goal``, dK is not
-    computed (zero)."""
+    Cqw = dq'/dw, Cxq = dx'/dq at its stages; the block elimination of
+    :func:`_stage_correction_clamped` with the factors kept, no Jacobian and no factorisation).
+    Returns the largest stage residual; when it is at most ``goal``, dK is not computed (zero)."""
     m = Ga.shape[0]
     n = 13
     res = 0.0
@@ -327,17 +327,6 @@ def _frozen_correction(y, Ki, h, Xs, p, Ga, i, Fw, Fq, Pw, Pq, Cqw, Cxq, Ystage,
             for q in range(n):
                 dK[j, q] = 0.0
         return res
-    frozen_stage_apply(h, Ga, i, Fw, Fq, Pw, Pq, Cqw, Cxq, dK, bw, bq, V, U)
-    return res
-
-
-@jit
-def frozen_stage_apply(h, Ga, i, Fw, Fq, Pw, Pq, Cqw, Cxq, dK, bw, bq, V, U):
-    """dK (m, 13) <- (I - h A (x) J)^-1 dK on interval i of the clamped rod, with the stage matrices
-    of its last linearisation (the kept factors of :func:`.batched.linearise_clamped`): the block
-    elimination of :func:`_stage_correction_clamped`, w = (F, kappa) first, then q, then x; bw
-    (6m,), bq (4m,), V (6,), U (4,) are scratch."""
-    m = Ga.shape[0]
     for j in range(m):
         for a in range(6):
             bw[6 * j + a] = dK[j, 7 + a]
@@ -369,6 +358,7 @@ def frozen_stage_apply(h, Ga, i, Fw, Fq, Pw, Pq, Cqw, Cxq, dK, bw, bq, V, U):
             dK[j, 3 + a] = bq[4 * j + a]
         for a in range(6):
             dK[j, 7 + a] = bw[6 * j + a]
+    return res
 
 
 @jit

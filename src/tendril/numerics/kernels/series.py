@@ -142,9 +142,9 @@ def _lane_apply(F, P, x):
 def lane_stage_solve(hs, Ga, Gb, FwL, FqL, PwL, PqL, CqwL, CxqL, B, T_out, c_out, bw, bq, V):
     """T_out[i] = (I - h A (x) J_i)^-1 B[i] and c_out[i] += h sum_j b_j T_out[i, j] for every
     interval i, with the kept stage factors in lanes (:func:`lane_factors`): the block elimination
-    of :func:`.collocation.frozen_stage_apply` (w, then q, then x), operation for operation, with
-    every elimination step one loop over the intervals (vector instructions; 5x the interval by
-    interval solve).  B and T_out (N, m, 13) may be the same array; bw (6m, N), bq (4m, N), V (6, N)
+    of the shooting's simplified Newton step :func:`.collocation._frozen_correction` (w, then q,
+    then x), operation for operation, with every elimination step one loop over the intervals
+    (vector instructions; 3x the interval-by-interval solve).  B and T_out (N, m, 13) may be the same array; bw (6m, N), bq (4m, N), V (6, N)
     are scratch."""
     N, m = B.shape[0], B.shape[1]
     for i in range(N):
