@@ -15,13 +15,7 @@ from tendril.finite import ClampedRod, solve_clamped
 from tendril.finite.solution import make_solution
 from tendril.numerics import kernels as kn
 from tendril.numerics.bc import ClampedEnds
-from tendril.numerics.collocation import (
-    BandLinearisation,
-    ClampedSystem,
-    StageFactors,
-    _segment_solve,
-    _stage_factors,
-)
+from tendril.numerics.collocation import ClampedSystem, StageFactors, linearise_at
 from tendril.numerics.kernels import clamped as kcl
 from tendril.numerics.series import CollocationSeries, chord_solve
 
@@ -57,21 +51,9 @@ def test_bilinear_form_is_the_quadratic_part_of_the_right_hand_side():
         np.testing.assert_allclose(g[1] + g[3], 2 * B, atol=1e-13)
 
 
-def _linearisation_at(sol, bc):
-    """The factored Jacobian of the collocation equations at the solution's own (Y, K), kept factors
-    included."""
-    system = ClampedSystem(sol.rod)
-    Y, K = np.array(sol.Y), np.array(sol.tangent.stages)
-    hs = np.diff(sol.s)
-    N, m = K.shape[0], K.shape[1]
-    G, c, S, t = np.empty((N, 13, 13)), np.empty((N, 13)), np.empty((N, 13 * m, 13)), np.empty((N, 13 * m))
-    kept = _stage_factors(N, m)
-    kn.gauss_newton_system(kn.CLAMPED, Y, K, hs, system.reference, system.params, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t,
-                           kept)
-    rL, BL = bc.left(Y[0])
-    rR, BR = bc.right(Y[-1])
-    _, _, lin = _segment_solve(G, c, BL, -rL, BR, -rR)
-    return system, Y, K, BandLinearisation(*lin[:4], S, G=lin[5], nodes=lin[4], factors=StageFactors(hs, kept))
+def _kept(N, m):
+    return (np.empty((N, 6 * m, 6 * m)), np.empty((N, 4 * m, 4 * m)), np.empty((N, 6 * m), dtype=np.int64),
+            np.empty((N, 4 * m), dtype=np.int64), np.empty((N, m, 4, 6)), np.empty((N, m, 3, 4)))
 
 
 def _residuals(system, sol, Y, K, bc):
@@ -87,7 +69,9 @@ def test_kept_factors_solve_the_linearised_equations():
     exactly (to rounding)."""
     sol = solve_clamped(P2, z=0.6 * P2.L)
     bc = ClampedEnds("z", z=sol.z)
-    system, Y, K, lin = _linearisation_at(sol, bc)
+    system = ClampedSystem(ROD)
+    Y, K = np.array(sol.Y), np.array(sol.tangent.stages)
+    lin = linearise_at(system, bc, sol.s, Y, K)
     rng = np.random.default_rng(11)
     b, e = rng.standard_normal(K.shape), rng.standard_normal((K.shape[0], 13))
     rL, rR = rng.standard_normal(7), rng.standard_normal(6)
@@ -114,7 +98,7 @@ def test_lane_stage_solve_is_the_interval_by_interval_one():
     N, m = K.shape[0], K.shape[1]
     system = ClampedSystem(ROD)
     G, c, S, t = np.empty((N, 13, 13)), np.empty((N, 13)), np.empty((N, 13 * m, 13)), np.empty((N, 13 * m))
-    kept = _stage_factors(N, m)
+    kept = _kept(N, m)
     kn.gauss_newton_system(kn.CLAMPED, Y, K, hs, system.reference, system.params, kn.GAUSS_A, kn.GAUSS_B, G, c, S, t,
                            kept)
     K += 1e-3 * np.random.default_rng(2).standard_normal(K.shape)  # a stage residual to correct
@@ -134,9 +118,7 @@ def test_taylor_coefficients_are_those_of_the_solution_path(near):
     """The series' second and third coefficients in z against a polynomial of degree 8 through
     solutions at z = 0.61 L + j 0.002 L (j = -4..4, Newton's method from guesses without a series),
     and the series at z = 0.6 L against the solution there: the error falls by more than 10 per term
-    (measured 1.8e-2, 1.2e-3, 5e-5, 2.4e-6, 1.1e-7, 3.4e-9, then 7e-11: the series is that of the
-    Jacobian factored at the last Newton iterate, one step of 1e-9 from the solution; the simplified
-    Newton steps of a solve remove that)."""
+    (measured 1.8e-2, 1.2e-3, 5e-5, 2.4e-6, 1.1e-7, 3.4e-9, 1.5e-10, 4.2e-12, 1.9e-13)."""
     L = P10.L
     series = near.tangent.series
     assert isinstance(series, CollocationSeries) and series.p0 == pytest.approx(0.61 * L)
@@ -152,11 +134,11 @@ def test_taylor_coefficients_are_those_of_the_solution_path(near):
     a = -0.01 * L
     errors = []
     partial = np.array(series.term(0)[0])
-    for n in range(1, 9):
+    for n in range(1, 10):
         partial = partial + a**n * series.term(n)[0]
         errors.append(float(np.max(np.abs(partial - target))))
-    assert all(e1 < 0.1 * e0 for e0, e1 in zip(errors[:6], errors[1:6], strict=False))
-    assert errors[-1] <= 2e-10
+    assert all(e1 < 0.1 * e0 for e0, e1 in zip(errors, errors[1:], strict=False))
+    assert errors[-1] <= 1e-12
 
 
 def test_a_neighbour_through_the_series_is_the_newton_solution(near):
@@ -199,8 +181,24 @@ def test_chord_gives_up_when_it_does_not_contract(near):
 def test_series_only_for_displacement_control(near):
     series = near.tangent.series
     with pytest.raises(ValueError, match="control 'z'"):
-        CollocationSeries(series.system, ClampedEnds("tension", tension=0.5), series.Y0, series.K0, series.lin,
-                          series.tangent)
+        CollocationSeries(series.system, ClampedEnds("tension", tension=0.5), series.s, series.Y0, series.K0)
     sol = solve_clamped(P2, tension=0.6)
     assert sol.tangent is not None and sol.tangent.series is None
     assert math.isfinite(sol.diagnostics.error_estimate)
+
+
+def test_a_chain_of_neighbours_with_an_end_rotation():
+    """z/L = 0.6 -> 0.5 in steps of 0.02 L on a 2-turn rod with the end turned by a quarter turn, each
+    from the one before: the series are renewed where the simplified Newton method gives up, and
+    every state is Newton's from the same mesh values without a series."""
+    prev = solve_clamped(P2, z=0.6 * P2.L, rotation=0.25)
+    series = {id(prev.tangent.series)}
+    for k in range(1, 6):
+        z = (0.6 - 0.02 * k) * P2.L
+        sol = solve_clamped(P2, z=z, rotation=0.25, guess=prev)
+        ref = solve_clamped(P2, z=z, rotation=0.25, guess=_without_series(prev))
+        assert np.max(np.abs(sol.Y - ref.Y)) <= 1e-10
+        assert sol.diagnostics.error_estimate == pytest.approx(ref.diagnostics.error_estimate, rel=0.05)
+        series.add(id(sol.tangent.series))
+        prev = sol
+    assert len(series) < 6  # the series served more than one point

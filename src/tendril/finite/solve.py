@@ -357,15 +357,19 @@ def _fine_solve(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callabl
                 series: CollocationSeries | None = None) -> tuple[BVPSolution, ClampedTangent | None]:
     """(solution on the mesh s, its tangent).  From the Taylor series of the guess when it has one
     (:func:`tendril.numerics.series.chord_solve` with the series' factors; the tangent is the
-    series' derivative), else, or if that does not converge, Newton's method, keeping the stage
-    factors for the series of the result: from the series' prediction, else from the first-order
+    series' derivative), else, or if that does not converge, Newton's method: from the series'
+    prediction (keeping the stage factors of its last step, a small one, for the series of the
+    result: a chain of neighbours factors once per series), else from the first-order
     prediction ``start`` when there is one, and from ``guess`` if there is none or Newton fails
     from it (near a fold in the control the tangent is large and the prediction can be worse than
     the neighbour itself)."""
     system = ClampedSystem(problem.rod)
     bound = None
     if series is not None:
-        Y, K, dY, dK, last = series.predict(bc.value, tol)
+        try:
+            Y, K, dY, dK, last = series.predict(bc.value, tol)
+        except ConvergenceError:  # the Jacobian at the series' point is singular: Newton from the guess
+            return _fine_solve(problem, bc, s, guess, tol, start)
         if last <= CHORD_START:
             chord = chord_solve(system, bc, s, Y, K, series.lin, tol=tol, newton_constant=series.newton_constant)
             if chord is not None:
@@ -376,45 +380,51 @@ def _fine_solve(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callabl
         bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
     if start is not None:
         try:
-            fine = solve_collocation(system, bc, s, start[0], tol=tol, stages=start[1], keep=True,
-                                     newton_constant=bound)
+            fine = solve_collocation(system, bc, s, start[0], tol=tol, stages=start[1], newton_constant=bound,
+                                     keep=series is not None)
             return fine, _tangent(system, bc, fine)
         except ConvergenceError:
             pass
-    fine = solve_collocation(system, bc, s, guess, tol=tol, keep=True)
+    fine = solve_collocation(system, bc, s, guess, tol=tol)
     return fine, _tangent(system, bc, fine)
 
 
 def _tangent(system: ClampedSystem, bc: ClampedEnds, sol: BVPSolution) -> ClampedTangent | None:
     """dY/dp of a converged collocation solution for its clamps' control parameter (None without
-    the factored Jacobian), with the Taylor series in z under displacement control."""
+    the factored Jacobian), with its Taylor series in z under displacement control (made when first
+    used: :class:`~tendril.numerics.series.CollocationSeries`)."""
     if sol.linearisation is None or sol.stages is None:
         return None
     dY, dK = sol.linearisation.sensitivity(bc.right_dp(np.asarray(sol.Y[-1])))
     series = None
-    if bc.control == "z" and sol.linearisation.factors is not None:
-        series = CollocationSeries(system, bc, sol.Y, sol.stages, sol.linearisation, (dY, dK),
-                                   newton_constant=sol.newton_constant)
+    if bc.control == "z":
+        factored = sol.linearisation if sol.linearisation.factors is not None else None
+        series = CollocationSeries(system, bc, sol.s, sol.Y, sol.stages, newton_constant=sol.newton_constant,
+                                   factored=factored)
     return ClampedTangent(bc, sol.stages, dY, dK, series=series)
 
 
 def _coarse_solve(problem: ClampedRod, bc: ClampedEnds, fine: BVPSolution, tol: float,
                   series: CollocationSeries | None = None) -> BVPSolution:
-    """The second-mesh solve of the error estimate: predicted and corrected from the coarse
-    series that the fine solution's series keeps (:attr:`CollocationSeries.coarse`) when it has one,
-    else (or if that does not converge) :func:`tendril.numerics.collocation.solve_coarse`, whose
-    series the fine series then keeps."""
+    """The second-mesh solve of the error estimate: predicted and corrected from the coarse series
+    that the fine solution's series keeps (:attr:`CollocationSeries.coarse`) when the fine series
+    serves its second neighbour or more (the coarse series' factorisation and coefficients cost
+    more than the one-step solve: they pay from their second use on), else (or if that does not
+    converge) :func:`tendril.numerics.collocation.solve_coarse`, whose solution's series the fine
+    series then keeps."""
     system = ClampedSystem(problem.rod)
-    coarse_series = None if series is None else series.coarse
+    coarse_series = None if series is None or series.uses < 2 else series.coarse
     if coarse_series is not None:
-        Y, K, _, _, _ = coarse_series.predict(bc.value, tol)
-        chord = chord_solve(system, bc, np.asarray(fine.s)[::2], Y, K, coarse_series.lin, tol=tol)
+        try:
+            Y, K, _, _, _ = coarse_series.predict(bc.value, tol)
+            chord = chord_solve(system, bc, coarse_series.s, Y, K, coarse_series.lin, tol=tol)
+        except ConvergenceError:  # its Jacobian is singular
+            chord = None
         if chord is not None:
             return chord
-    coarse = solve_coarse(system, bc, fine, tol=tol, keep=series is not None)
-    if series is not None:
-        tangent = _tangent(system, bc, coarse)
-        series.coarse = None if tangent is None else tangent.series
+    coarse = solve_coarse(system, bc, fine, tol=tol)
+    if series is not None and coarse.stages is not None and (series.coarse is None or coarse_series is not None):
+        series.coarse = CollocationSeries(system, bc, coarse.s, coarse.Y, coarse.stages)
     return coarse
 
 

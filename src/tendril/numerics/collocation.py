@@ -39,7 +39,7 @@ from .system import NUMERICAL_ERRORS, KirchhoffSystem, kernel_params
 
 __all__ = ["BVPSolution", "BandLinearisation", "solve_collocation", "collocate", "solve_half_orbit", "collocate_half_orbit",
            "mesh_step", "MESH_STEP", "FAST_STEP", "SAFETY", "ClampedSystem", "GaussShooting", "cubic_hermite",
-           "coarse_guess", "solve_coarse", "NEWTON_MARGIN", "StageFactors", "stage_guess"]
+           "coarse_guess", "solve_coarse", "NEWTON_MARGIN", "StageFactors", "linearise_at"]
 
 #: Mesh step in units of 1/|lambda| (lambda the slowest unstable eigenvalue of X+): the order-8
 #: scheme then meets 1e-10 with margin (the error estimate refines the mesh if not).
@@ -112,7 +112,7 @@ class BandLinearisation:
     G: NDArray | None = None
     nodes: NDArray | None = None
     #: the factored stage matrices of every interval, for right-hand sides in the stage equations
-    #: (:meth:`solve`; ``solve_collocation(..., keep=True)``); None otherwise
+    #: (:meth:`solve`; :func:`linearise_at`, ``solve_collocation(..., keep=True)``); None otherwise
     factors: StageFactors | None = None
 
     def sensitivity(self, right_dp: NDArray) -> tuple[NDArray, NDArray]:
@@ -135,7 +135,7 @@ class BandLinearisation:
         T = np.zeros((N, nm // d, d)) if stage_rhs is None else np.empty((N, nm // d, d))
         if stage_rhs is not None:
             if self.factors is None:
-                raise ValueError("this linearisation kept no stage factors (solve_collocation(..., keep=True))")
+                raise ValueError("this linearisation kept no stage factors (linearise_at keeps them)")
             self.factors.solve(stage_rhs, c, T)
         if self.nodes is None:
             b = np.concatenate([rL, c.ravel(), rR])
@@ -201,8 +201,8 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
     solution on the finer mesh), also when C step^2, the error that quadratic convergence leaves
     after this step, is below 1e-3 ``tol``.  Otherwise (no convergence in ``max_iter`` iterations, divergence, a singular
     system) raises :class:`ConvergenceError` with the history, or with ``throw=False`` returns the
-    last iterate with that status.  ``keep`` (the clamped rod): the linearisation of the solution
-    keeps its factored stage matrices (:attr:`BandLinearisation.factors`, for
+    last iterate with that status.  ``keep`` (the clamped rod): the solution's linearisation keeps
+    the factored stage matrices of the last Newton step (:attr:`BandLinearisation.factors`, for
     :mod:`tendril.numerics.series`)."""
     s = np.asarray(s, dtype=float)
     hs = np.diff(s)
@@ -213,7 +213,7 @@ def solve_collocation(system: KirchhoffSystem | ClampedSystem, bc: BoundaryCondi
     Kst = _first_stages(kind, guess, s, hs, stages, Xs, p, d)
     G, c = np.empty((N, d, d)), np.empty((N, d))
     S, t = np.empty((N, d * m, d)), np.empty((N, d * m))
-    kept = _stage_factors(N, m) if keep and kind == kn.CLAMPED else None
+    kept = _kept_arrays(N, m) if keep and kind == kn.CLAMPED else None
     history = []
     status = Status.MAX_ITERATIONS
     # corrections cannot fall below the rounding of the state: ~16 ulp of its largest component
@@ -281,11 +281,33 @@ def _first_stages(kind: int, guess: Callable[[NDArray], NDArray], s: NDArray, hs
     return K
 
 
-def _stage_factors(N: int, m: int) -> tuple[NDArray, ...]:
+def _kept_arrays(N: int, m: int) -> tuple[NDArray, ...]:
     """Arrays for the factored stage matrices of N intervals of the clamped rod (Fw, Fq, Pw, Pq,
-    Cqw, Cxq of :func:`tendril.numerics.kernels.linearise_clamped`)."""
+    Cqw, Cxq of :func:`tendril.numerics.kernels.linearise_clamped` with ``keep``)."""
     return (np.empty((N, 6 * m, 6 * m)), np.empty((N, 4 * m, 4 * m)), np.empty((N, 6 * m), dtype=np.int64),
             np.empty((N, 4 * m), dtype=np.int64), np.empty((N, m, 4, 6)), np.empty((N, m, 3, 4)))
+
+
+def linearise_at(system: ClampedSystem, bc: BoundaryConditions, s: NDArray, Y: NDArray, K: NDArray
+                 ) -> BandLinearisation:
+    """The factored Jacobian of the clamped rod's collocation equations at the mesh values Y and
+    stages K on the mesh s, with its stage factors (:class:`StageFactors`): one linearisation, for
+    :mod:`tendril.numerics.series`.  Raises :class:`ConvergenceError` (SINGULAR) where it is singular."""
+    s = np.asarray(s, dtype=float)
+    hs = np.diff(s)
+    Y, K = np.ascontiguousarray(Y, dtype=float), np.ascontiguousarray(K, dtype=float)
+    N, m, d = K.shape
+    G, c, S, t = np.empty((N, d, d)), np.empty((N, d)), np.empty((N, d * m, d)), np.empty((N, d * m))
+    kept = _kept_arrays(N, m)
+    _, pmin = kn.gauss_newton_system(system.kernel, Y, K, hs, system.reference, system.params, kn.GAUSS_A,
+                                     kn.GAUSS_B, G, c, S, t, kept)
+    rL, BL = bc.left(Y[0])
+    rR, BR = bc.right(Y[-1])
+    _, cond, lin = _segment_solve(G, c, BL, -rL, BR, -rR)
+    if pmin == 0.0 or cond == 0.0:
+        raise ConvergenceError(f"the collocation Jacobian on {N} intervals is singular (smallest stage pivot "
+                               f"{pmin:.3g}, node system {cond:.3g})", Status.SINGULAR)
+    return BandLinearisation(*lin[:4], S, G=lin[5], nodes=lin[4], factors=StageFactors(hs, kept))
 
 
 def _converged(s: NDArray, Y: NDArray, Kst: NDArray, it: int, res: float, step: float,
@@ -350,27 +372,18 @@ def coarse_guess(system: KirchhoffSystem | ClampedSystem, s: NDArray, Y: NDArray
 
 
 def solve_coarse(system: KirchhoffSystem | ClampedSystem, bc: BoundaryConditions, fine: BVPSolution, *,
-                 tol: float, throw: bool = True, keep: bool = False) -> BVPSolution:
+                 tol: float, throw: bool = True) -> BVPSolution:
     """Newton on every other point of the fine mesh from the fine solution (:func:`coarse_guess`),
     for the error estimate.  The start is within the coarse discretisation error, so the first step
     is of that size and quadratic convergence leaves C step^2 after it; C is bounded by
     NEWTON_MARGIN max(C_fine, 1), C_fine the constant observed on the fine mesh (the same equations
     on twice the intervals), and one step suffices when that bound times step^2 is below 1e-3 tol
     (:func:`solve_collocation`, ``newton_constant``; measured on a 10-turn clamped rod: C_fine =
-    0.24, first coarse step 1.5e-9, bound 2e-16; on the half perversions of a family 3 steps -> 1).
-    ``keep``: as for :func:`solve_collocation`."""
+    0.24, first coarse step 1.5e-9, bound 2e-16; on the half perversions of a family 3 steps -> 1)."""
     C = fine.newton_constant
     bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
     return solve_collocation(system, bc, fine.s[::2], coarse_guess(system, np.asarray(fine.s), np.asarray(fine.Y)),
-                             tol=tol, throw=throw, newton_constant=bound, keep=keep)
-
-
-def stage_guess(system: KirchhoffSystem | ClampedSystem, guess: Callable[[NDArray], NDArray], s: NDArray) -> NDArray:
-    """The Gauss stage derivatives (N, 4, n) g(guess) at the stage points of the mesh ``s``, the
-    start of :func:`solve_collocation` from ``guess``."""
-    s = np.asarray(s, dtype=float)
-    kind = getattr(system, "kernel", kn.KIRCHHOFF)
-    return _first_stages(kind, guess, s, np.diff(s), None, system.reference, system.params, system.dimension)
+                             tol=tol, throw=throw, newton_constant=bound)
 
 
 def collocate(system: KirchhoffSystem, bc: BoundaryConditions, guess: Callable[[NDArray], NDArray], *,

@@ -22,8 +22,8 @@ the neighbour itself is 0.63 away.
 The simplified Newton method (:func:`chord_solve`) then corrects the prediction with the same J:
 each step evaluates the exact residual (a right-hand side evaluation per stage) and solves with the
 kept factors; the steps contract by the factor ||J^-1 (F_u(u) - J)|| ~ 2e-2 there (4e-12 -> 8e-14
-in two steps).  It is stopped, and the caller's full Newton method takes over, when a step does
-not shrink by half.
+in two steps).  It gives up, and the caller's Newton method (which factors anew) takes over, when
+the steps contract too slowly (:data:`CHORD_RHO`, :data:`CHORD_MAX_ITER`).
 """
 
 from __future__ import annotations
@@ -36,12 +36,15 @@ from numpy.typing import NDArray
 
 from . import kernels as kn
 from .bc import ClampedEnds
-from .collocation import BandLinearisation, BVPSolution, ClampedSystem
+from .collocation import BandLinearisation, BVPSolution, ClampedSystem, linearise_at
 
-__all__ = ["CollocationSeries", "chord_solve", "MAX_ORDER", "CHORD_MAX_ITER", "CHORD_RHO"]
+__all__ = ["CollocationSeries", "chord_solve", "MAX_ORDER", "TERMS_GOAL", "CHORD_MAX_ITER", "CHORD_RHO"]
 
-#: the most Taylor coefficients a series computes
+#: the most Taylor coefficients a series computes, and the size of the last term (in units of the
+#: tolerance) at which a prediction stops adding terms: a term costs about a simplified Newton step,
+#: but is kept for the next prediction
 MAX_ORDER = 12
+TERMS_GOAL = 1e-2
 #: the most simplified Newton steps of :func:`chord_solve`, and the largest contraction it goes on
 #: with (measured on a 10-turn rod: 0.02-0.1 within 0.05 L of the factored point; a Newton step
 #: costs some 7 chord steps there)
@@ -51,76 +54,87 @@ CHORD_RHO = 0.3
 
 @dataclass(eq=False)
 class CollocationSeries:
-    """The Taylor series in the control parameter of the clamped rod's collocation solution about
-    (Y0, K0) at the clamps ``ends`` (control "z": the only one under which the clamps are affine in
-    the parameter), from the factored Jacobian ``lin`` there (:class:`BandLinearisation` with its
-    stage factors) and the tangent (dY, dK) = u_1.  The coefficients are computed when first asked
-    for and kept (each (N+1, 13) + 2 (N, 4, 13) floats: 0.26 MB on 304 intervals, with the
-    factors 4 MB, shared by every solution corrected from the series).  ``newton_constant``: the
-    quadratic convergence constant observed where ``lin`` was factored, carried on to the solutions
-    corrected from it (the one-step rule of the coarse solve, :func:`.collocation.solve_coarse`)."""
+    """The Taylor series in z of the clamped rod's collocation solution (Y0, K0) on the mesh ``s``
+    at the clamps ``ends`` (control "z": the only one under which the clamps are affine in the
+    parameter).  Nothing is computed until a prediction is asked for: then the Jacobian at (Y0, K0)
+    is factored once unless one near it is given (:attr:`factored`;
+    :func:`tendril.numerics.collocation.linearise_at`, some 3 ms on 304 intervals) and the coefficients are computed as far as the prediction needs them, and kept
+    (each 0.26 MB on 304 intervals; with the factors some 5 MB when all are made; shared by every
+    solution corrected from the series).  ``newton_constant``: the quadratic convergence constant
+    observed by the Newton solve of (Y0, K0), carried on to the solutions corrected from it.
+    ``coarse``: the series of the error estimate's solution on every other mesh point at the same
+    clamps (:func:`tendril.finite.solve_clamped` sets it)."""
 
     system: ClampedSystem
     ends: ClampedEnds
+    s: NDArray
     Y0: NDArray
     K0: NDArray
-    lin: BandLinearisation
-    tangent: tuple[NDArray, NDArray]
     newton_constant: float = math.nan
-    #: the series of the solution on every other mesh point (the error estimate's) near the same
-    #: point, for the prediction and simplified Newton method of its solve; None if not made
     coarse: CollocationSeries | None = None
+    #: a factored Jacobian with stage factors near (Y0, K0) (the last Newton step of a solve from an
+    #: accurate prediction, within its small last step); None: factored at (Y0, K0) when first needed
+    factored: BandLinearisation | None = field(default=None, repr=False)
+    #: the predictions made from the series so far
+    uses: int = field(default=0, init=False)
     _Y: NDArray = field(init=False, repr=False)
     _K: NDArray = field(init=False, repr=False)
     _V: NDArray = field(init=False, repr=False)
-    _order: int = field(init=False, repr=False)
+    _order: int = field(default=-1, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.ends.control != "z":
             raise ValueError(f"a collocation series needs clamps affine in the parameter (control 'z'), "
                              f"not {self.ends.control!r}")
-        if self.lin.factors is None:
-            raise ValueError("a collocation series needs the stage factors (solve_collocation(..., keep=True))")
-        Y0, K0 = np.asarray(self.Y0, dtype=float), np.asarray(self.K0, dtype=float)
-        self._Y = np.empty((MAX_ORDER + 1,) + Y0.shape)
-        self._K = np.empty((MAX_ORDER + 1,) + K0.shape)
-        self._V = np.zeros((MAX_ORDER + 1,) + K0.shape)
-        self._Y[0], self._K[0] = Y0, K0
-        self._Y[1], self._K[1] = self.tangent
-        self._stage_values(1)
-        self._order = 1
 
     @property
     def p0(self) -> float:
         return self.ends.value
 
-    def _stage_values(self, n: int) -> None:
-        assert self.lin.factors is not None
-        kn.stage_directions(self._Y[n], self._K[n], self.lin.factors.hs, kn.GAUSS_A, self._V[n])
+    @property
+    def lin(self) -> BandLinearisation:
+        """The factored Jacobian at (Y0, K0) (or the one given near it), made on first use."""
+        if self.factored is None:
+            self.factored = linearise_at(self.system, self.ends, self.s, self.Y0, self.K0)
+        return self.factored
 
     def term(self, n: int) -> tuple[NDArray, NDArray]:
         """The coefficient u_n = (Y_n, K_n) (n <= MAX_ORDER), computing those below it first."""
-        rhs = np.empty(self.K0.shape)
+        lin = self.lin
+        assert lin.factors is not None
+        if self._order < 1:  # u_0 and the tangent u_1 (J u_1 = -F_p: the clamp x3(L) = z)
+            Y0, K0 = np.asarray(self.Y0, dtype=float), np.asarray(self.K0, dtype=float)
+            self._Y = np.empty((MAX_ORDER + 1,) + Y0.shape)
+            self._K = np.empty((MAX_ORDER + 1,) + K0.shape)
+            self._V = np.zeros((MAX_ORDER + 1,) + K0.shape)
+            self._Y[0], self._K[0] = Y0, K0
+            self._Y[1], self._K[1] = lin.sensitivity(self.ends.right_dp(Y0[-1]))
+            kn.stage_directions(self._Y[1], self._K[1], lin.factors.hs, kn.GAUSS_A, self._V[1])
+            self._order = 1
+        rhs = np.empty(self._K.shape[1:])
         kL, d = self.ends.n_left, self._Y.shape[2]
         while self._order < n:
             k = self._order + 1
             kn.stage_bilinear(self._V, k, self.system.params, rhs)
-            self._Y[k], self._K[k] = self.lin.solve(rhs, None, np.zeros(kL), np.zeros(d - kL))
-            self._stage_values(k)
+            self._Y[k], self._K[k] = lin.solve(rhs, None, np.zeros(kL), np.zeros(d - kL))
+            kn.stage_directions(self._Y[k], self._K[k], lin.factors.hs, kn.GAUSS_A, self._V[k])
             self._order = k
         return self._Y[n], self._K[n]
 
     def predict(self, p: float, tol: float) -> tuple[NDArray, NDArray, NDArray, NDArray, float]:
         """(Y, K, dY/dp, dK/dp, size of the last term used) of the series at ``p``: terms are added
-        while they shrink by half at least, until the last is below 1e-3 ``tol`` (or MAX_ORDER)."""
+        while they shrink by half at least, until the last is below TERMS_GOAL ``tol`` (or
+        MAX_ORDER; the simplified Newton steps take it from there).  Counts the prediction in
+        :attr:`uses`."""
+        self.uses += 1
         a = p - self.p0
         last, n = math.inf, 0
         for k in range(1, MAX_ORDER + 1):
             size = abs(a) ** k * float(np.max(np.abs(self.term(k)[0])))
-            if k > 2 and size > 0.5 * last:  # outside the radius of convergence: stop before it
+            if not math.isfinite(size) or (k > 2 and size > 0.5 * last):  # outside the radius: stop before it
                 break
             last, n = size, k
-            if size <= 1e-3 * tol:
+            if size <= TERMS_GOAL * tol:
                 break
         powers = a ** np.arange(n + 1)
         slopes = np.arange(n + 1) * np.concatenate([[0.0], powers[:-1]])
