@@ -6,11 +6,12 @@ the ratio of each to its baseline measured in the same run:
 1. one equilibrium of a rod of ``--turns`` natural turns (default 10) from a neighbouring point
    (z/L = 0.6 from the solution at z/L = 0.61): ``solve_clamped(..., guess=neighbour)``, with its
    second-mesh error estimate (and without it, ``estimate=False``): from a neighbour whose Taylor
-   series in z is built (:mod:`tendril.numerics.series`: what every solve after the first from it,
-   or from a solution corrected from it, finds), from a fresh neighbour (the first use builds the
-   series), along a chain z/L = 0.61, 0.60, ..., 0.37 each from the one before, and the baseline in
-   the same run: Newton's method from the neighbour's first-order prediction (the method before
-   the series: the neighbour's tangent without its series);
+   series in z is built (:mod:`tendril.numerics.series`: what every solve after the first two from
+   it, or from a solution corrected from it, finds), from a fresh neighbour (its first neighbour
+   takes Newton's method and puts the series in demand), along a chain z/L = 0.61, 0.60, ..., 0.37
+   each from the one before, and the baseline in the same run: Newton's method from the
+   neighbour's first-order prediction (the method before the series: the neighbour's tangent
+   without its series);
 2. the one-perversion branch from the bifurcation to z/L = 0.2 (``branch_from_straight``, at least
    200 points), with the shoots it makes per point (with the step derivatives: a Jacobian; without:
    a residual), and the same piece from ``force_extension`` with its table (once; ``--no-table``
@@ -135,8 +136,8 @@ def main() -> None:
           f"(ratio {old / one:.2f})")
     print(f"  without the second-mesh error estimate (estimate=False): {1e3 * bare:.2f} ms; baseline "
           f"{1e3 * old_bare:.2f} ms (ratio {old_bare / bare:.2f})")
-    print(f"  from a fresh neighbour (its first use builds the series): {1e3 * first:.2f} ms (ratio to the "
-          f"baseline {old / first:.2f})")
+    print(f"  from a fresh neighbour (Newton's method; the series is built by the next): {1e3 * first:.2f} ms "
+          f"(ratio to the baseline {old / first:.2f})")
     print(f"  along a chain z/L = 0.61 -> 0.37 in steps of 0.01, each from the one before: {1e3 * chain:.2f} ms "
           f"per point (ratio to the baseline {old / chain:.2f})")
 

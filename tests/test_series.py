@@ -144,8 +144,11 @@ def test_taylor_coefficients_are_those_of_the_solution_path(near):
 def test_a_neighbour_through_the_series_is_the_newton_solution(near):
     """solve_clamped from a neighbour with its series (prediction and simplified Newton steps, on both
     meshes) against Newton's method from the same mesh values without it: the same state, error
-    estimate and tangent."""
+    estimate and tangent.  The neighbour's first neighbour takes Newton's method (and puts its
+    series in demand), the second the series."""
     z = 0.6 * P10.L
+    first = solve_clamped(P10, z=z, guess=near)
+    assert first.tangent.series is not near.tangent.series and first.tangent.series.demand == 1
     via = solve_clamped(P10, z=z, guess=near)
     newton = solve_clamped(P10, z=z, guess=_without_series(near))
     assert via.tangent is not None and via.tangent.series is near.tangent.series  # no new factorisation

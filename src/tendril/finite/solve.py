@@ -239,7 +239,7 @@ def solve_clamped(problem: ClampedRod, *, z: float | None = None, tension: float
     bc = ClampedEnds(control, z=value if control == "z" else (z_fixed or 0.0),
                      tension=value if control == "tension" else 0.0, rotation=rot)
     series = _series_of(problem, guess, bc, s) if intervals is None else None
-    start = _prediction(problem, guess, bc, s) if intervals is None and series is None else None
+    start = _prediction(problem, guess, bc, s) if intervals is None else None
     if estimate:
         sol = _solve_refined(problem, bc, s, f, rot, tol, max_refine, start, series)
     else:
@@ -355,17 +355,24 @@ def _series_of(problem: ClampedRod, guess: Any, bc: ClampedEnds, s: NDArray) -> 
 def _fine_solve(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callable[[NDArray], NDArray],
                 tol: float, start: tuple[Callable[[NDArray], NDArray], NDArray] | None,
                 series: CollocationSeries | None = None) -> tuple[BVPSolution, ClampedTangent | None]:
-    """(solution on the mesh s, its tangent).  From the Taylor series of the guess when it has one
-    (:func:`tendril.numerics.series.chord_solve` with the series' factors; the tangent is the
-    series' derivative), else, or if that does not converge, Newton's method: from the series'
-    prediction (keeping the stage factors of its last step, a small one, for the series of the
-    result: a chain of neighbours factors once per series), else from the first-order
-    prediction ``start`` when there is one, and from ``guess`` if there is none or Newton fails
-    from it (near a fold in the control the tangent is large and the prediction can be worse than
-    the neighbour itself)."""
+    """(solution on the mesh s, its tangent).
+
+    From the Taylor series of the guess when it serves (:func:`tendril.numerics.series.chord_solve`
+    with the series' factors; the tangent is the series' derivative): when it has served a
+    neighbour before, or its solution came from a neighbour solve (:attr:`CollocationSeries.demand`;
+    building a series costs more than Newton's method, so the first neighbour of a solution that
+    nobody continued from takes Newton's method and marks the series).  Else, or if the simplified
+    Newton method gives up, Newton's method: from the series' prediction when there is one (with
+    the one-step rule of an accurate start), else from the first-order prediction ``start``, and
+    from ``guess`` if there is none or Newton fails from it (near a fold in the control the tangent
+    is large and the prediction can be worse than the neighbour itself).  Newton from a series'
+    prediction keeps the stage factors of its last step, a small one, for the series of its result
+    (a chain of neighbours factors once per series)."""
     system = ClampedSystem(problem.rod)
     bound = None
-    if series is not None:
+    if series is not None and series.uses == 0 and series.demand == 0:
+        series.uses += 1  # the first neighbour of this solution: Newton's method, and the series is in demand
+    elif series is not None:
         try:
             Y, K, dY, dK, last = series.predict(bc.value, tol)
         except ConvergenceError:  # the Jacobian at the series' point is singular: Newton from the guess
@@ -378,18 +385,19 @@ def _fine_solve(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callabl
         start = (_hermite(problem, s, Y), K)
         C = series.newton_constant  # the one-step rule of a start within the series' last term
         bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
+    demand = 0 if series is None else series.demand + 1
     if start is not None:
         try:
             fine = solve_collocation(system, bc, s, start[0], tol=tol, stages=start[1], newton_constant=bound,
-                                     keep=series is not None)
-            return fine, _tangent(system, bc, fine)
+                                     keep=bound is not None)
+            return fine, _tangent(system, bc, fine, demand)
         except ConvergenceError:
             pass
     fine = solve_collocation(system, bc, s, guess, tol=tol)
-    return fine, _tangent(system, bc, fine)
+    return fine, _tangent(system, bc, fine, demand)
 
 
-def _tangent(system: ClampedSystem, bc: ClampedEnds, sol: BVPSolution) -> ClampedTangent | None:
+def _tangent(system: ClampedSystem, bc: ClampedEnds, sol: BVPSolution, demand: int = 0) -> ClampedTangent | None:
     """dY/dp of a converged collocation solution for its clamps' control parameter (None without
     the factored Jacobian), with its Taylor series in z under displacement control (made when first
     used: :class:`~tendril.numerics.series.CollocationSeries`)."""
@@ -400,7 +408,7 @@ def _tangent(system: ClampedSystem, bc: ClampedEnds, sol: BVPSolution) -> Clampe
     if bc.control == "z":
         factored = sol.linearisation if sol.linearisation.factors is not None else None
         series = CollocationSeries(system, bc, sol.s, sol.Y, sol.stages, newton_constant=sol.newton_constant,
-                                   factored=factored)
+                                   factored=factored, demand=demand)
     return ClampedTangent(bc, sol.stages, dY, dK, series=series)
 
 

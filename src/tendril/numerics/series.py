@@ -75,7 +75,9 @@ class CollocationSeries:
     #: a factored Jacobian with stage factors near (Y0, K0) (the last Newton step of a solve from an
     #: accurate prediction, within its small last step); None: factored at (Y0, K0) when first needed
     factored: BandLinearisation | None = field(default=None, repr=False)
-    #: the predictions made from the series so far
+    #: the neighbour solves this solution's predecessors served (0: made by a solve from anything
+    #: but a neighbour), and the neighbour solves started from this series so far
+    demand: int = 0
     uses: int = field(default=0, init=False)
     _Y: NDArray = field(init=False, repr=False)
     _K: NDArray = field(init=False, repr=False)
