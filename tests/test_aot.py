@@ -263,3 +263,27 @@ def test_a_read_only_installation_builds_and_loads_the_module_in_the_user_cache_
     assert not any((site / "tendril").rglob(_aot.PREFIX + "*"))  # nothing beside the read-only sources
     ref = t.solve_perversion(t.Rod(), mu=-0.1, method="shooting")
     assert not solved["numba"] and solved["T"] == ref.tension and solved["kappa"] == ref.max_curvature
+
+
+CHAIN_CHILD = """
+import json, sys
+from tendril import Rod
+from tendril.finite import ClampedRod, solve_clamped
+p = ClampedRod(Rod(), turns=3)
+sol = solve_clamped(p, z=0.6 * p.L)
+for k in range(1, 5):  # Newton's method, then the Taylor series of the fine and the coarse mesh
+    sol = solve_clamped(p, z=(0.6 - 0.01 * k) * p.L, guess=sol)
+print(json.dumps({"numba": "numba" in sys.modules, "series": sol.tangent.series.uses}))
+"""
+
+
+def test_the_built_module_serves_a_chain_of_clamped_neighbours_without_numba():
+    """What `tendril compile` trains on covers the neighbour solves from a Taylor series: a fresh
+    process runs a chain of them from the module alone."""
+    if _aot.built_module() is None:
+        pytest.skip("tendril compile has not built the module for this code here")
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "TENDRIL_AOT"))}
+    r = subprocess.run([sys.executable, "-c", CHAIN_CHILD], capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["series"] >= 2 and not out["numba"], (out, r.stderr)

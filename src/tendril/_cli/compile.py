@@ -25,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def training() -> None:
     """What the kernels are compiled for: the README's main job (``tendril perversion`` on the
     paper's parameters), a shooting solve at mu = -0.1, a collocation solve near K^2/Gamma, a short
-    family, a clamped rod and its neighbour, and ``tendril force-extension`` of a rod of 3 turns."""
+    family, a clamped rod and a chain of its neighbours, and ``tendril force-extension`` of a rod of 3
+    turns."""
     import tendril as t
     from tendril.finite import ClampedRod, solve_clamped
 
@@ -39,7 +40,9 @@ def training() -> None:
     t.solve_perversion(rod, 1.333)
     t.perversion_family(rod, n=4)
     p = ClampedRod(rod, turns=3)
-    solve_clamped(p, z=0.59 * p.L, guess=solve_clamped(p, z=0.6 * p.L))  # a neighbour: the Taylor series
+    sol = solve_clamped(p, z=0.6 * p.L)
+    for k in range(1, 4):  # neighbours: Newton's method, then the Taylor series (with the coarse mesh's)
+        sol = solve_clamped(p, z=(0.6 - 0.01 * k) * p.L, guess=sol)
 
 
 def _command(module: ModuleType, argv: list[str]) -> None:
