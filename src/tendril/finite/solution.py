@@ -85,10 +85,10 @@ class ClampedTangent:
     :meth:`tendril.numerics.collocation.BandLinearisation.sensitivity`): the clamps ``ends`` it was
     solved for (their ``control`` and ``value``), the Gauss stage derivatives ``stages`` (N, 4, 13)
     of the solution, and dY/dp (N+1, 13) and dK/dp (N, 4, 13).  Read-only arrays.  Under
-    displacement control also the Taylor ``series`` of the discrete solution in z about the point
-    where the Jacobian was last factored (:class:`tendril.numerics.series.CollocationSeries`,
-    shared by the solutions corrected from it; the tangent is then the series' derivative), from
-    which :func:`~tendril.finite.solve_clamped` predicts and corrects a neighbour without a new
+    displacement control also the Taylor ``series`` of the discrete solution in z about the
+    solution Newton's method last converged to (:class:`tendril.numerics.series.CollocationSeries`,
+    shared by the solutions corrected from it, whose tangent is the series' derivative), from which
+    :func:`~tendril.finite.solve_clamped` predicts and corrects a neighbour without a new
     linearisation."""
 
     ends: ClampedEnds

@@ -24,6 +24,15 @@ itself if that fails (near a fold in p).  The second mesh starts from the fine s
 the coarse discretisation error, and stops after one step when the quadratic bound
 NEWTON_MARGIN max(C, 1) step^2 (C the constant observed on the fine mesh) is below 1e-3 tol
 (:func:`tendril.numerics.collocation.solve_coarse`).
+
+Under displacement control a solution also carries the Taylor series of the discrete solution in z
+(:mod:`tendril.numerics.series`: the collocation equations are quadratic, so each coefficient is one
+solve with one factored Jacobian).  From the second neighbour of a solution on (the first takes
+Newton's method: a series costs about one Newton solve to build), a neighbour is the series'
+prediction (4e-12 from the solution on the 10-turn rod above with 8 terms) corrected by simplified
+Newton steps with the series' factors, on both meshes, without a new linearisation: 2 ms against
+10 ms; the solutions so found share the series, and where its steps contract too slowly Newton's
+method makes a new one.
 """
 
 from __future__ import annotations

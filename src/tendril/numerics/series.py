@@ -58,12 +58,13 @@ class CollocationSeries:
     at the clamps ``ends`` (control "z": the only one under which the clamps are affine in the
     parameter).  Nothing is computed until a prediction is asked for: then the Jacobian at (Y0, K0)
     is factored once unless one near it is given (:attr:`factored`;
-    :func:`tendril.numerics.collocation.linearise_at`, some 3 ms on 304 intervals) and the coefficients are computed as far as the prediction needs them, and kept
-    (each 0.26 MB on 304 intervals; with the factors some 5 MB when all are made; shared by every
-    solution corrected from the series).  ``newton_constant``: the quadratic convergence constant
-    observed by the Newton solve of (Y0, K0), carried on to the solutions corrected from it.
-    ``coarse``: the series of the error estimate's solution on every other mesh point at the same
-    clamps (:func:`tendril.finite.solve_clamped` sets it)."""
+    :func:`tendril.numerics.collocation.linearise_at`, some 3 ms on 304 intervals), and the
+    coefficients are computed as far as the prediction needs them and kept (each 0.26 MB on 304
+    intervals; with the factors 8 MB when all are made, 12.5 MB with the coarse mesh's series;
+    shared by every solution corrected from the series).  ``newton_constant``: the quadratic
+    convergence constant observed by the Newton solve of (Y0, K0), carried on to the solutions
+    corrected from it.  ``coarse``: the series of the error estimate's solution on every other mesh
+    point at the same clamps (:func:`tendril.finite.solve_clamped` sets it)."""
 
     system: ClampedSystem
     ends: ClampedEnds
