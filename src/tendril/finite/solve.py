@@ -37,6 +37,7 @@ method makes a new one.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -386,24 +387,33 @@ def _fine_solve(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callabl
             Y, K, dY, dK, last = series.predict(bc.value, tol)
         except ConvergenceError:  # the Jacobian at the series' point is singular: Newton from the guess
             return _fine_solve(problem, bc, s, guess, tol, start)
+        C = series.newton_constant
         if last <= CHORD_START:
-            chord = chord_solve(system, bc, s, Y, K, series.lin, tol=tol, newton_constant=series.newton_constant)
+            chord = chord_solve(system, bc, s, Y, K, series.lin, tol=tol, newton_constant=C)
             if chord is not None:
                 assert chord.stages is not None
                 return chord, ClampedTangent(bc, chord.stages, dY, dK, series=series)
         start = (_hermite(problem, s, Y), K)
-        C = series.newton_constant  # the one-step rule of a start within the series' last term
-        bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None
+        bound = NEWTON_MARGIN * max(C, 1.0) if math.isfinite(C) else None  # the one-step rule of an accurate start
     demand = 0 if series is None else series.demand + 1
+    carried = math.nan if series is None else series.newton_constant
     if start is not None:
         try:
             fine = solve_collocation(system, bc, s, start[0], tol=tol, stages=start[1], newton_constant=bound,
                                      keep=bound is not None)
-            return fine, _tangent(system, bc, fine, demand)
+            return _carry(fine, carried), _tangent(system, bc, _carry(fine, carried), demand)
         except ConvergenceError:
             pass
-    fine = solve_collocation(system, bc, s, guess, tol=tol)
+    fine = _carry(solve_collocation(system, bc, s, guess, tol=tol), carried)
     return fine, _tangent(system, bc, fine, demand)
+
+
+def _carry(sol: BVPSolution, newton_constant: float) -> BVPSolution:
+    """The solution with the quadratic convergence constant of its predecessor when its own Newton
+    solve took too few steps to observe one (the one-step rule of the coarse solve needs it)."""
+    if math.isfinite(sol.newton_constant) or not math.isfinite(newton_constant):
+        return sol
+    return dataclasses.replace(sol, newton_constant=newton_constant)
 
 
 def _tangent(system: ClampedSystem, bc: ClampedEnds, sol: BVPSolution, demand: int = 0) -> ClampedTangent | None:
