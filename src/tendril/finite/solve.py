@@ -401,10 +401,11 @@ def _fine_solve(problem: ClampedRod, bc: ClampedEnds, s: NDArray, guess: Callabl
         try:
             fine = solve_collocation(system, bc, s, start[0], tol=tol, stages=start[1], newton_constant=bound,
                                      keep=bound is not None)
-            return _carry(fine, carried), _tangent(system, bc, _carry(fine, carried), demand)
         except ConvergenceError:
-            pass
-    fine = _carry(solve_collocation(system, bc, s, guess, tol=tol), carried)
+            fine = solve_collocation(system, bc, s, guess, tol=tol)
+    else:
+        fine = solve_collocation(system, bc, s, guess, tol=tol)
+    fine = _carry(fine, carried)
     return fine, _tangent(system, bc, fine, demand)
 
 

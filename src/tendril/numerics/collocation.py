@@ -168,16 +168,16 @@ class StageFactors:
         Fw, Fq, Pw, Pq, Cqw, Cxq = kept
         N, m = Cqw.shape[0], Cqw.shape[1]
         self.hs = np.ascontiguousarray(hs, dtype=float)
-        self.shape = (N, m, 13)
         self._lanes = (np.empty((6 * m, 6 * m, N)), np.empty((4 * m, 4 * m, N)), np.empty((6 * m, N), dtype=np.int64),
                        np.empty((4 * m, N), dtype=np.int64), np.empty((m, 4, 6, N)), np.empty((m, 3, 4, N)))
         kn.lane_factors(Fw, Fq, Pw, Pq, Cqw, Cxq, *self._lanes)
-        self._work = (np.empty((6 * m, N)), np.empty((4 * m, N)), np.empty((6, N)))
 
     def solve(self, B: NDArray, c: NDArray, T: NDArray) -> None:
-        """T (N, m, 13) with (I - h A (x) J_i) T_i = B_i (B (N, m, 13)), and c (N, 13) += h sum_j b_j T_ij."""
+        """T (N, m, 13) with (I - h A (x) J_i) T_i = B_i (B (N, m, 13)), and c (N, 13) += h sum_j b_j T_ij.
+        The scratch is per call: solutions sharing a series may be solved from several threads."""
+        N, m = B.shape[0], B.shape[1]
         kn.lane_stage_solve(self.hs, kn.GAUSS_A, kn.GAUSS_B, *self._lanes, np.ascontiguousarray(B, dtype=float), T, c,
-                            *self._work)
+                            np.empty((6 * m, N)), np.empty((4 * m, N)), np.empty((6, N)))
 
 
 def _fail(error: ConvergenceError, s: NDArray, Y: NDArray, iterations: int, throw: bool) -> BVPSolution:
