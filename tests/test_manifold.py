@@ -1,6 +1,7 @@
 """The unstable subspace E^u at X+ (numerics.manifold.fixed_point_subspaces): the null space of
 (J - lambda1)(J - lambda2) it is computed from, against SciPy's ordered real Schur form (a second
-method) over random rods and tensions from 1e-5 to 0.9999 K^2/Gamma, and the Schur fallback."""
+method) over random rods and tensions from 1e-5 to 0.9999 K^2/Gamma, and the Schur fallback; the
+compiled Jacobi SVD behind it against matrices of known singular values and NumPy's SVD."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import scipy.linalg as sla
 
 import tendril as t
 from tendril.numerics import manifold as mf
-from tendril.numerics.kernels import fixed_point_jacobian
+from tendril.numerics.kernels import fixed_point_jacobian, jacobi_svd, unstable_pair_svd
 from tendril.numerics.system import kernel_params
 
 
@@ -43,6 +44,39 @@ def test_the_unstable_subspace_is_the_ordered_schur_one(rod, T):
     assert np.linalg.norm(P - _schur_projector(J, h.rates[0]), 2) <= 1e-15 / h.rates[0] + 1e-13
     assert np.linalg.norm(J @ sub.Qu - sub.Qu @ sub.Au) <= 1e-15 / h.rates[0] + 1e-13
     assert np.abs(sub.Qu.T @ sub.Qu - np.eye(2)).max() <= 1e-15 / h.rates[0] + 1e-14
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_jacobi_svd_recovers_known_singular_values_and_null_spaces(seed):
+    rng = np.random.default_rng(seed)
+    U = np.linalg.qr(rng.standard_normal((6, 6)))[0]
+    W = np.linalg.qr(rng.standard_normal((6, 6)))[0]
+    known = np.sort(10.0 ** rng.uniform(-3, 3, 6))[::-1]
+    known[4:] = 0.0 if seed % 2 else known[4:]  # half of them with a 2-D null space, as E^u's M
+    sv, V = jacobi_svd(np.ascontiguousarray(U @ np.diag(known) @ W.T))
+    assert np.allclose(sv, known, rtol=1e-13, atol=1e-13 * known[0])
+    assert np.abs(V.T @ V - np.eye(6)).max() <= 1e-14
+    # the right singular vectors of distinct singular values are W's columns (each up to sign),
+    # to rounding over the gap; a null space of dimension 2 only as a subspace
+    k = 4 if seed % 2 else 6
+    gap = min(np.diff(-known[:k]).min(), known[k - 1] if k == 4 else np.inf)
+    assert np.allclose(np.abs(np.sum(V[:, :k] * W[:, :k], axis=0)), 1.0, atol=1e-13 * known[0] / gap)
+    if seed % 2:
+        assert np.linalg.norm(V[:, 4:] @ V[:, 4:].T - W[:, 4:] @ W[:, 4:].T, 2) <= 1e-13 * known[0] / known[3]
+
+
+@pytest.mark.parametrize("rod, T", _cases()[:20])
+def test_the_null_space_of_the_unstable_pair_is_numpys(rod, T):
+    h = t.asymptotic_helix(rod, T)
+    J = fixed_point_jacobian(h.state, kernel_params(rod))
+    l1, l2 = h.eigenvalues[0], h.eigenvalues[1]
+    s, p = float((l1 + l2).real), float((l1 * l2).real)
+    sv, V = unstable_pair_svd(J, s, p)
+    _, ref_sv, ref_Vt = np.linalg.svd(J @ J - s * J + p * np.eye(6))
+    assert np.allclose(sv, ref_sv, rtol=1e-12, atol=1e-14 * ref_sv[0])
+    gap = ref_sv[3] / ref_sv[0]
+    P, R = V[:, 4:] @ V[:, 4:].T, ref_Vt[4:].T @ ref_Vt[4:]
+    assert np.linalg.norm(P - R, 2) <= 1e-14 / gap + 1e-14
 
 
 def test_the_null_space_serves_the_middle_of_the_range_and_schur_the_ends():

@@ -87,7 +87,8 @@ def fixed_point_subspaces(rod: Rod, helix: Helix) -> Subspaces:
 def _unstable_null_space(J: NDArray, helix: Helix) -> NDArray | None:
     """An orthonormal basis of E^u as the null space of M = J^2 - s J + p I, s = lambda1 + lambda2,
     p = lambda1 lambda2 for the unstable pair (sigma +- i nu, or rho2 and rho1: the first two of
-    ``helix.eigenvalues``, in closed form), by NumPy's SVD; None unless the two null
+    ``helix.eigenvalues``, in closed form), by a compiled one-sided Jacobi SVD
+    (:func:`tendril.numerics.kernels.jacobi_svd`; against NumPy's in tests/test_manifold.py); None unless the two null
     singular values are null (below 1e-8 times the next) and the next is at least
     :data:`NULL_SPACE_MIN_GAP` times the largest (the basis's error is ~1e-13 times their ratio).
 
@@ -99,10 +100,10 @@ def _unstable_null_space(J: NDArray, helix: Helix) -> NDArray | None:
     dgees) for the SciPy import it saves a first solve: 0.13 s of 0.2 s."""
     l1, l2 = helix.eigenvalues[0], helix.eigenvalues[1]
     s, p = float((l1 + l2).real), float((l1 * l2).real)
-    _, sv, Vt = np.linalg.svd(J @ J - s * J + p * np.eye(6))
+    sv, V = kn.unstable_pair_svd(J, s, p)
     if not (sv[3] >= NULL_SPACE_MIN_GAP * sv[0] and sv[4] <= 1e-8 * sv[3]):
         return None
-    return np.ascontiguousarray(Vt[4:].T)
+    return np.ascontiguousarray(V[:, 4:])
 
 
 def _unstable_basis_by_schur(J: NDArray, helix: Helix) -> NDArray:

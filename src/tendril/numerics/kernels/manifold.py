@@ -12,7 +12,7 @@ from ._jit import jit
 from .integrator import EVENT_FAILED, EVENT_FOUND, EVENT_MAX_STEPS, dop853
 from .system import level_set2
 
-__all__ = ["fixed_point_bases", "expm2", "linear_flow", "flow_to_radius", "manifold_start", "shoot", "shoot_labels"]
+__all__ = ["jacobi_svd", "unstable_pair_svd", "fixed_point_bases", "expm2", "linear_flow", "flow_to_radius", "manifold_start", "shoot", "shoot_labels"]
 
 
 @jit
@@ -38,6 +38,67 @@ def _orthonormal_pair(u1, u2):
         out[i, 0] = u1[i]
         out[i, 1] = u2[i]
     return out
+
+
+@jit
+def jacobi_svd(M):
+    """(singular values descending, V): the singular value decomposition M V = U diag(sv) of a
+    square M by one-sided Jacobi rotations (Hestenes; Demmel & Veselic 1992: singular values to high
+    relative accuracy, right singular vectors to rounding over the gaps).  Sweeps until no pair of
+    columns of M V has a cosine above 1e-15 (quadratic convergence: a few sweeps for 6 x 6).
+    Hand-written: NumPy's SVD costs ~30 us of Python per 6 x 6 call, and LAPACK is not reachable
+    from an ahead-of-time kernel."""
+    n = M.shape[0]
+    A = M.copy()
+    V = np.eye(n)
+    for _ in range(60):
+        rotated = False
+        for a in range(n - 1):
+            for b in range(a + 1, n):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(n):
+                    alpha += A[i, a] * A[i, a]
+                    beta += A[i, b] * A[i, b]
+                    gamma += A[i, a] * A[i, b]
+                if gamma == 0.0 or abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                sn = c * t
+                for i in range(n):
+                    x, y = A[i, a], A[i, b]
+                    A[i, a], A[i, b] = c * x - sn * y, sn * x + c * y
+                    x, y = V[i, a], V[i, b]
+                    V[i, a], V[i, b] = c * x - sn * y, sn * x + c * y
+        if not rotated:
+            break
+    sv = np.empty(n)
+    for j in range(n):
+        acc = 0.0
+        for i in range(n):
+            acc += A[i, j] * A[i, j]
+        sv[j] = math.sqrt(acc)
+    order = np.argsort(-sv)
+    return sv[order], np.ascontiguousarray(V[:, order])
+
+
+@jit
+def unstable_pair_svd(J, s, p):
+    """:func:`jacobi_svd` of M = J^2 - s J + p I (6 x 6): the null space of M is E^u for the
+    unstable pair with sum s and product p (:func:`tendril.numerics.manifold.fixed_point_subspaces`)."""
+    M = np.empty((6, 6))
+    for i in range(6):
+        for j in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += J[i, k] * J[k, j]
+            M[i, j] = acc - s * J[i, j]
+        M[i, i] += p
+    return jacobi_svd(M)
 
 
 @jit
