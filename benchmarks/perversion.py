@@ -11,7 +11,10 @@ the same run:
   Newton passes at the final tolerance with the tangent;
 * the floor of the family is 2 such Newton passes per member (a predicted label is shot once and
   confirmed once), with the pass of the mu = -0.1 orbit; the family row also says how much of its
-  time the compiled kernels take (every kernel called from Python timed while it runs);
+  time the compiled kernels take (every kernel called from Python timed while it runs) and gives
+  the family's own floor (:func:`family_floor`: each member's two passes along its own orbit, which
+  is up to 6 times longer than at mu = -0.1, the collocation members from themselves, and the
+  kernels that make the table);
 * the floor of a collocation solve is one collocation of the converged orbit from itself (its Newton
   passes on the final mesh and the error estimate);
 * the baseline is a plain SciPy shooter: ``solve_ivp`` (DOP853, rtol 1e-12) with a Python right-hand
@@ -190,6 +193,36 @@ def scan_tolerance(T: float | None = None, *, mu: float | None = None) -> float:
     helix = t.asymptotic_helix(ROD, T, mu=mu)
     f = getattr(sh, "scan_rtol", None)  # older trees scan at 1e-7 everywhere
     return f(sh.fixed_point_subspaces(ROD, helix)) if f is not None else 1e-7
+
+
+def family_floor(members: list, kernels: dict[str, float], repeat: int) -> tuple[float, float, float, float]:
+    """(total, shots, collocations, table) CPU seconds of the family's own floor: for each shooting
+    member one compiled pass with the tangent and one without along its own half orbit (a Newton
+    step from a predicted label and the shot that confirms it), for each collocation member one
+    collocation of its converged orbit from itself (:func:`collocation_floor`), and the kernels
+    that make the table from the nodes (Hermite coefficients, summary, axial returns, level set:
+    their time inside the family run, ``kernels`` of :func:`compiled_share`)."""
+    from tendril.numerics.collocation import collocate_half_orbit
+
+    p = np.array([ROD.K, ROD.Lambda, ROD.Gamma, ROD.tau0])
+    shots = colloc = 0.0
+    for pv in members:
+        sub = pv._sub
+        if pv.diagnostics.method == "shooting":
+            chart = sh.make_chart(sub)
+            n = 10 * pv.nodes[0].size + 1000
+            S, Y = np.empty(n), np.empty((n, 6))
+            for tangent in (1, 0):
+                args = (chart.Qu, chart.Au, chart.LT, chart.LinvT, float(pv._label), sh.START_DISTANCE, sub.Xs, p,
+                        sub.Qc, float(pv._shot_rtol), sh.initial_step(sub), sh.NEWTON_STEP, 1e9, 1, tangent, S, Y)
+                shots += median_time(lambda a=args: _kernels.shoot(*a), repeat)
+        else:
+            s = pv.nodes[0]
+            colloc += median_time(lambda pv=pv, s=s: collocate_half_orbit(
+                ROD, pv._sub, pv._half, length=-float(s[0]), step=float(s[-1] - s[-2]), tol=1e-10), repeat)
+    table = sum(kernels.get(k, 0.0) for k in ("hermite_coefficients", "hermite_summary", "axial_core_returns",
+                                               "level_set_deviation"))
+    return shots + colloc + table, shots, colloc, table
 
 
 def scratch_floor(T: float | None = None, *, mu: float | None = None, repeat: int = 5) -> float:
@@ -372,6 +405,7 @@ def main() -> None:
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     cols = family_columns(dense.members, R)
+    own = family_floor(dense.members, fam_kernels, R)
     del dense
     su = start_up(args.skip_slow)
 
@@ -386,6 +420,9 @@ def main() -> None:
     row("200-member family 0.02K..0.98K", f"{fam:.3f}s", b_fam_scaled, fam, floor_fam)
     print(f"  of which the derived columns: width_smooth {cols[0] * 1e3:.1f} ms, self-intersection flag "
           f"{cols[1] * 1e3:.1f} ms (per 200 members)")
+    print(f"  its own floor {own[0]:.3f} s ({fam / own[0]:.2f}x): one pass with the tangent and one without per "
+          f"shooting member on its own orbit {own[1]:.3f} s, the collocation members from themselves "
+          f"{own[2]:.3f} s, the table's kernels {own[3]:.3f} s")
     top = sorted(fam_kernels.items(), key=lambda kv: -kv[1])[:4]
     print(f"  of which compiled kernels {fam_compiled:.3f} s: "
           + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in top) + f"; {methods['collocation']} collocation members")
