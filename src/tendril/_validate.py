@@ -68,6 +68,9 @@ def check_real(
     booleans (``True`` is not the number 1 here) and strings, even numeric ones (the command line
     parses its text to numbers before validating), so every entry point follows one rule.
     """
+    if isinstance(value, float) and math.isfinite(value) and (lo is None or lo < value or (lo_closed and lo == value)) \
+            and (hi is None or value < hi or (hi_closed and value == hi)):
+        return float(value)  # the common case (a float, NumPy's included, in range), without the error text
     rng = _range_text(lo, hi, lo_closed, hi_closed)
     if isinstance(value, (bool, np.bool_)):
         raise ParameterError(f"{name} = {value!r} is a boolean, not a number; valid range: {rng}{why}")

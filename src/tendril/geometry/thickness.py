@@ -161,7 +161,9 @@ def core_self_intersects(orbit: RodSolution, *, ds: float = 0.05) -> bool:
     exact integral of its interpolant, evaluated only where z can decrease."""
     ds = check_real("ds", ds, lo=0.0, hi=1.0, hi_closed=True)
     S = float(orbit.core_half_length) + 2.0 * float(orbit.turn_length)
-    s = np.linspace(0.0, S, max(32, math.ceil(S / ds)) + 1)
+    n = max(32, math.ceil(S / ds))
+    s = np.arange(n + 1) * (S / n)  # np.linspace(0, S, n + 1), without its 10 us of Python per call
+    s[-1] = S
     returns = getattr(orbit, "_axial_returns", None)
     if returns is not None:
         return bool(returns(s))

@@ -50,7 +50,7 @@ class Subspaces:
     @functools.cached_property
     def initial_step(self) -> float:
         """First integration step from a start point: a tenth of the fastest linear time scale."""
-        return 0.1 / max(1.0, float(np.max(np.abs(self.Au))))
+        return 0.1 / max(1.0, *(abs(a) for a in self.Au.flat))
 
     @functools.cached_property
     def Ws(self) -> NDArray:

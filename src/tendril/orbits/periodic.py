@@ -238,6 +238,14 @@ def _q_limit(helix: Helix) -> float:
     return math.log(1.0 / BRANCH_FLOOR) / (2.0 * helix.rates[0])
 
 
+def _final_rtol(tol: float) -> float:
+    """Integration tolerance of a chain's final Newton solve: 1e-2 ``tol`` (at most 1e-12, at least
+    2e-14).  The residual of a quarter period is only resolved to ~10 rtol (F2(q) and kappa2(q) after
+    growth along q): at rtol 1e-12 Newton's iterates at the default tol = 1e-11 sat at 1.0-1.5e-11,
+    and whether one of them fell below tol was a matter of rounding."""
+    return min(1e-12, max(2e-14, 1e-2 * tol))
+
+
 def _branch(rod: Rod, helix: Helix, Xh: NDArray, q_max: float | None, step: float, tol: float) -> ChainBranch:
     """The chain branch F(kappa(0), q) = (F2(q), kappa2(q)) = 0 (:meth:`_Quarter.shoot`) followed by
     natural continuation in q (:func:`tendril.continuation.natural`, linear predictor, steps of at
@@ -307,7 +315,7 @@ def periodic_chains(rod: Rod, tension: float | None = None, n: int = 3, *, mu: f
     vals = np.array([cond(np.append(k, q))[0] for k, q in zip(br.kappa, br.q, strict=True)])
     # branch points are ordered by decreasing q; members between sign changes, shortest first
     idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0][::-1]
-    sh = _Quarter(rod, helix, rtol=1e-12)
+    sh = _Quarter(rod, helix, rtol=_final_rtol(tol))
     out: list[PeriodicChain] = []
     for i in idx:
         if len(out) == n:
@@ -355,7 +363,7 @@ def periodic_chain(rod: Rod, tension: float | None = None, period: float | None 
         j = min(max(j, 1), len(br.q) - 1)
         w = (br.q[j - 1] - q) / (br.q[j - 1] - br.q[j])
         z0 = np.append((1 - w) * br.kappa[j - 1] + w * br.kappa[j], q)
-    sh = _Quarter(rod, helix, rtol=1e-12)
+    sh = _Quarter(rod, helix, rtol=_final_rtol(tol))
     z, res, its, (s, Y) = sh.solve(z0, _period(q), tol, dense=True)
     return PeriodicChain(rod, helix, q=z[2], s=s, Y=Y, fix="period", index=None, centre_ref=Xh, residual=res,
                          iterations=its, rtol=sh.rtol)
