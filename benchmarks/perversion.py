@@ -13,7 +13,7 @@ the same run:
   confirmed once), with the pass of the mu = -0.1 orbit; the family row also says how much of its
   time the compiled kernels take (every kernel called from Python timed while it runs) and gives
   the family's own floor (:func:`family_floor`: each member's two passes along its own orbit, which
-  is up to 6 times longer than at mu = -0.1, the collocation members from themselves, and the
+  has up to 6.7 times the nodes of the mu = -0.1 orbit, the collocation members from themselves, and the
   kernels that make the table);
 * the floor of a collocation solve is one collocation of the converged orbit from itself (its Newton
   passes on the final mesh and the error estimate);
