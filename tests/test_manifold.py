@@ -52,7 +52,8 @@ def test_the_jacobi_svd_recovers_known_singular_values_and_null_spaces(seed):
     U = np.linalg.qr(rng.standard_normal((6, 6)))[0]
     W = np.linalg.qr(rng.standard_normal((6, 6)))[0]
     known = np.sort(10.0 ** rng.uniform(-3, 3, 6))[::-1]
-    known[4:] = 0.0 if seed % 2 else known[4:]  # half of them with a 2-D null space, as E^u's M
+    if seed % 2:  # half of them with a 2-D null space, as E^u's M
+        known[4:] = 0.0
     sv, V = jacobi_svd(np.ascontiguousarray(U @ np.diag(known) @ W.T))
     assert np.allclose(sv, known, rtol=1e-13, atol=1e-13 * known[0])
     assert np.abs(V.T @ V - np.eye(6)).max() <= 1e-14

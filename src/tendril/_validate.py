@@ -68,28 +68,27 @@ def check_real(
     booleans (``True`` is not the number 1 here) and strings, even numeric ones (the command line
     parses its text to numbers before validating), so every entry point follows one rule.
     """
-    if isinstance(value, float) and math.isfinite(value) and (lo is None or lo < value or (lo_closed and lo == value)) \
-            and (hi is None or value < hi or (hi_closed and value == hi)):
-        return float(value)  # the common case (a float, NumPy's included, in range), without the error text
-    rng = _range_text(lo, hi, lo_closed, hi_closed)
+    def invalid(what: str) -> ParameterError:  # the range text only for an error (a hot path's floats)
+        return ParameterError(f"{name} = {what}; valid range: {_range_text(lo, hi, lo_closed, hi_closed)}{why}")
+
     if isinstance(value, (bool, np.bool_)):
-        raise ParameterError(f"{name} = {value!r} is a boolean, not a number; valid range: {rng}{why}")
+        raise invalid(f"{value!r} is a boolean, not a number")
     if isinstance(value, (str, bytes)):
-        raise ParameterError(f"{name} = {value!r} is text, not a number; valid range: {rng}{why}")
+        raise invalid(f"{value!r} is text, not a number")
     if isinstance(value, np.ndarray) and value.ndim > 0:
-        raise ParameterError(f"{name} = {_short(value)} is an array, not a number; valid range: {rng}{why}")
+        raise invalid(f"{_short(value)} is an array, not a number")
     try:
         x = float(value)
     except OverflowError:
-        raise ParameterError(f"{name} = {_short(value)} is not finite as a float; valid range: {rng}{why}") from None
+        raise invalid(f"{_short(value)} is not finite as a float") from None
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {_short(value)} is not a number; valid range: {rng}{why}") from None
+        raise invalid(f"{_short(value)} is not a number") from None
     if not math.isfinite(x):
-        raise ParameterError(f"{name} = {x} is not finite; valid range: {rng}{why}")
+        raise invalid(f"{x} is not finite")
     bad_lo = lo is not None and (x < lo or (x == lo and not lo_closed))
     bad_hi = hi is not None and (x > hi or (x == hi and not hi_closed))
     if bad_lo or bad_hi:
-        raise ParameterError(f"{name} = {x:.12g} is out of range; valid range: {rng}{why}")
+        raise invalid(f"{x:.12g} is out of range")
     return x
 
 

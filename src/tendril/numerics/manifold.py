@@ -88,8 +88,8 @@ def _unstable_null_space(J: NDArray, helix: Helix) -> NDArray | None:
     """An orthonormal basis of E^u as the null space of M = J^2 - s J + p I, s = lambda1 + lambda2,
     p = lambda1 lambda2 for the unstable pair (sigma +- i nu, or rho2 and rho1: the first two of
     ``helix.eigenvalues``, in closed form), by a compiled one-sided Jacobi SVD
-    (:func:`tendril.numerics.kernels.jacobi_svd`; against NumPy's in tests/test_manifold.py); None unless the two null
-    singular values are null (below 1e-8 times the next) and the next is at least
+    (:func:`tendril.numerics.kernels.jacobi_svd`; against NumPy's in tests/test_manifold.py); None
+    unless the two null singular values are null (below 1e-8 times the next) and the next is at least
     :data:`NULL_SPACE_MIN_GAP` times the largest (the basis's error is ~1e-13 times their ratio).
 
     M is real for a complex and for a real pair alike and annihilates E^u also where the pair

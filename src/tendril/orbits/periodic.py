@@ -51,6 +51,7 @@ from ..numerics.dense import Dense
 from ..numerics.shooting import Trajectory, integrate
 from .base import RodOrbit, check_count
 from .connections import DENSE_STEP
+from .perversion import _rtol
 from .vocabulary import json_safe, scalar_rows
 
 __all__ = ["FIXES", "PeriodicChain", "ChainDiagnostics", "ChainBranch", "periodic_chain", "periodic_chains",
@@ -239,11 +240,12 @@ def _q_limit(helix: Helix) -> float:
 
 
 def _final_rtol(tol: float) -> float:
-    """Integration tolerance of a chain's final Newton solve: 1e-2 ``tol`` (at most 1e-12, at least
-    2e-14).  The residual of a quarter period is only resolved to ~10 rtol (F2(q) and kappa2(q) after
-    growth along q): at rtol 1e-12 Newton's iterates at the default tol = 1e-11 sat at 1.0-1.5e-11,
-    and whether one of them fell below tol was a matter of rounding."""
-    return min(1e-12, max(2e-14, 1e-2 * tol))
+    """Integration tolerance of a chain's final Newton solve: that of a perversion's shots
+    (:func:`tendril.orbits.perversion._rtol`, 1e-2 ``tol`` from 2e-14), at most 1e-12.  The
+    residual of a quarter period is only resolved to ~10 rtol (F2(q) and kappa2(q) after growth
+    along q): at rtol 1e-12 Newton's iterates at the default tol = 1e-11 sat at 1.0-1.5e-11, and
+    whether one of them fell below tol was a matter of rounding."""
+    return min(1e-12, _rtol(tol))
 
 
 def _branch(rod: Rod, helix: Helix, Xh: NDArray, q_max: float | None, step: float, tol: float) -> ChainBranch:

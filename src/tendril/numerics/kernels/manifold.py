@@ -12,7 +12,8 @@ from ._jit import jit
 from .integrator import EVENT_FAILED, EVENT_FOUND, EVENT_MAX_STEPS, dop853
 from .system import level_set2
 
-__all__ = ["jacobi_svd", "unstable_pair_svd", "fixed_point_bases", "expm2", "linear_flow", "flow_to_radius", "manifold_start", "shoot", "shoot_labels"]
+__all__ = ["jacobi_svd", "unstable_pair_svd", "fixed_point_bases", "expm2", "linear_flow", "flow_to_radius",
+           "manifold_start", "shoot", "shoot_labels"]
 
 
 @jit
